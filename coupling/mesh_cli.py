@@ -1,0 +1,129 @@
+"""``penetrate mesh``: mesh a projectile, write it, print its counts, volume and mass.
+
+``coupling/cli.py`` registers this module as a subcommand: it calls :func:`add_arguments` on the
+subparser and :func:`run` with the parsed arguments. Defaults are the Forrestal et al. (1996)
+projectile, so ``penetrate mesh --out p.msh`` meshes it. Bad geometry raises
+:class:`meshes.GeometryError` (the CLI main turns it into exit code 2 and one stderr line).
+
+Example::
+
+    penetrate mesh --length 0.0889 --diameter 0.0129 --crh 3 --bore-diameter 0.00635 \\
+        --bore-depth 0.0508 --size 0.001 --out projectile.msh --out projectile.vtu
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+_FORMATS = {".msh": "gmsh", ".vtu": "vtu"}
+_MM = 1e-3
+
+
+def _out_path(text: str) -> Path:
+    path = Path(text)
+    if path.suffix.lower() not in _FORMATS:
+        raise argparse.ArgumentTypeError(
+            f"--out {text!r}: the file name must end in one of {', '.join(_FORMATS)}")
+    return path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``penetrate mesh`` options to ``parser`` (defaults: Forrestal 1996 projectile)."""
+    from meshes import forrestal_1996
+
+    f = forrestal_1996()
+    g = parser.add_argument_group("projectile geometry (SI units; defaults: Forrestal et al. 1996)")
+    g.add_argument("--length", type=float, default=f.length, metavar="M",
+                   help="overall length, nose tip to rear face [m] (default %(default)s)")
+    g.add_argument("--diameter", type=float, default=f.diameter, metavar="M",
+                   help="shank diameter [m] (default %(default)s)")
+    g.add_argument("--crh", type=float, default=f.crh, metavar="PSI",
+                   help="calibre radius head: ogive radius / diameter [-], >= 0.5 (default %(default)s)")
+    g.add_argument("--nose", default=f.nose, metavar="SHAPE",
+                   help="nose shape; 'tangent' (tangent ogive) (default %(default)s)")
+    g.add_argument("--meplat-radius", type=float, default=f.meplat_radius, metavar="M",
+                   help="radius of the flat blunt tip [m]; the tangent ogive is truncated where it "
+                        "reaches this radius, 0 = sharp (default %(default)s)")
+    g.add_argument("--bore-diameter", type=float, default=f.bore_diameter, metavar="M",
+                   help="diameter of the rear bore [m], 0 = no bore (default %(default)s)")
+    g.add_argument("--bore-depth", type=float, default=f.bore_depth, metavar="M",
+                   help="depth of the rear bore from the rear face [m], 0 = no bore (default %(default)s)")
+    m = parser.add_argument_group("mesh and output")
+    m.add_argument("--size", type=float, default=1e-3, metavar="M",
+                   help="target element edge length [m] (default %(default)s)")
+    m.add_argument("--order", type=int, choices=(1, 2), default=1,
+                   help="element order: 1 linear, 2 quadratic with nodes on the ogive arc (default 1)")
+    m.add_argument("--quads", action="store_true",
+                   help="quadrilateral elements instead of triangles")
+    m.add_argument("--density", type=float, default=7850.0, metavar="KG_M3",
+                   help="density for the printed mass [kg/m^3] (default %(default)s, 4340 steel)")
+    m.add_argument("--out", type=_out_path, action="append", metavar="FILE",
+                   help="output mesh file, gmsh .msh (MSH 2.2 ASCII, physical names) or VTK .vtu by its suffix; repeat for both "
+                        "(default projectile.msh)")
+    m.add_argument("--no-cache", action="store_true",
+                   help="do not read or write the mesh cache ($PENETRATE_CACHE or "
+                        "~/.cache/penetrate/meshes)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Mesh, write the files, print a summary; return 0. Raises meshes.GeometryError."""
+    import meshio
+
+    from meshes import (OgiveParams, analytic_volume, mesh_projectile, mesh_volume, nose_length,
+                        to_meshio)
+
+    p = OgiveParams(length=args.length, diameter=args.diameter, crh=args.crh,
+                    meplat_radius=args.meplat_radius, bore_diameter=args.bore_diameter,
+                    bore_depth=args.bore_depth, nose=args.nose)
+    p.validate(size=args.size)
+    mesh = mesh_projectile(p, size=args.size, order=args.order, quads=args.quads,
+                           cache=not args.no_cache)
+    volume, exact = mesh_volume(mesh), analytic_volume(p)
+    mio = to_meshio(mesh)
+    outs = args.out or [Path("projectile.msh")]
+    for path in outs:
+        fmt = _FORMATS[path.suffix.lower()]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if fmt == "gmsh":
+            meshio.write(path, mio, file_format="gmsh22", binary=False)   # MSH 2.2: physical tags
+        else:
+            vtu = meshio.Mesh(mio.points, mio.cells,
+                              cell_data={"physical": mio.cell_data["gmsh:physical"]})
+            meshio.write(path, vtu, file_format="vtu")
+
+    bore = (f"bore {p.bore_diameter / _MM:g} x {p.bore_depth / _MM:g} mm" if p.has_bore
+            else "no bore")
+    print(f"projectile: length {p.length / _MM:g} mm, diameter {p.diameter / _MM:g} mm, "
+          f"CRH {p.crh:g} {p.nose} ogive (nose {nose_length(p) / _MM:.3f} mm), "
+          f"meplat radius {p.meplat_radius / _MM:g} mm, {bore}")
+    print(f"mesh: {type(mesh).__name__}, {mesh.doflocs.shape[1]} nodes ({mesh.nvertices} vertices), "
+          f"{mesh.nelements} elements, size {args.size / _MM:g} mm")
+    print("boundaries: " + ", ".join(f"{k} {len(v)}" for k, v in mesh.boundaries.items()) + " facets")
+    print(f"volume: meshed {volume:.6e} m^3 (2 pi int r dA), analytic (Pappus) {exact:.6e} m^3, "
+          f"relative difference {(volume - exact) / exact:+.2e}")
+    print(f"mass: {args.density * volume:.6f} kg meshed, {args.density * exact:.6f} kg analytic "
+          f"at {args.density:g} kg/m^3")
+    for path in outs:
+        print(f"wrote {path}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry (``python -m coupling.mesh_cli``) until coupling/cli.py registers us."""
+    import sys
+
+    from meshes import GeometryError
+
+    parser = argparse.ArgumentParser(prog="penetrate mesh", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except GeometryError as exc:
+        print(f"penetrate: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
