@@ -1,0 +1,19 @@
+"""Where the SPH target and the FE projectile meet: contact, the coupled run, scenes, output.
+
+User-facing pieces (this package's edges):
+
+- :mod:`coupling.scene`: TOML scenes -> frozen dataclasses (:func:`load_scene`, ``Scene.resolved``).
+- :mod:`coupling.reference`: Forrestal's penetration depth (:func:`forrestal_depth`).
+- :mod:`coupling.output`: the run directory (:class:`RunWriter`).
+- :mod:`coupling.render`: off-screen pictures of the frames (in a subprocess).
+- :mod:`coupling.cli`: the ``penetrate`` command (``python -m coupling``).
+
+Heavy modules (simulation, rendering) are not imported here.
+"""
+
+from .errors import USER_ERRORS, OutputError, SceneError
+from .reference import forrestal_depth
+from .scene import Scene, builtin_scenes, load_scene, loads_scene
+
+__all__ = ["USER_ERRORS", "OutputError", "SceneError", "Scene", "builtin_scenes",
+           "forrestal_depth", "load_scene", "loads_scene"]

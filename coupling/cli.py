@@ -1,0 +1,299 @@
+"""The ``penetrate`` command (also ``python -m coupling``).
+
+Subcommands::
+
+    penetrate run [SCENE] [--velocity M_S] [--dx M] [--projectile rigid|elastic]
+                  [--set section.key=value ...] [--out DIR] [--frames N] [--no-render]
+                  [--end-time S] [--threads N] [--resume DIR]
+    penetrate render DIR [--field damage|pressure|equivalent_stress|density|...] [--frame K]
+                  [--out PNG]
+    penetrate mesh ...          (coupling.mesh_cli: mesh a projectile)
+    penetrate sweep ...         (coupling.sweep, when that module exists)
+
+Every error a user can cause (``coupling.errors.USER_ERRORS``: a bad scene, a missing scene
+file, a bad ``--set``, bad geometry, an unusable output directory) ends with exit code 2 and one
+line ``penetrate: error: ...`` on stderr, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import logging
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+from .errors import USER_ERRORS, SceneError
+
+PROG = "penetrate"
+
+_UNITS_EPILOG = """\
+Units: SI everywhere (m, kg, s, Pa, m/s). Quantities may also be written with a unit, quoted:
+"12.9 mm", "670 m/s", "1.1 km/s", "14 MPa", "2440 kg/m^3", "1.5 ms", "64 g".
+"""
+
+_RUN_EPILOG = _UNITS_EPILOG + """
+--set takes any scene key, section.key=value, the value read as a TOML value (else as a
+string), e.g. --set target.dx="1 mm" --set numerics.cfl=0.25 --set target.outer=confined
+--set target.material.fc="20 MPa". Sections: projectile, target, impact, numerics, output.
+
+Examples:
+  penetrate run                                # built-in forrestal scene, 670 m/s
+  penetrate run forrestal --velocity 1126 --dx "1 mm" --out runs/v1126
+  penetrate run my_shot.toml --set target.grading=none --no-render
+  penetrate run --resume runs/v1126            # continue from its checkpoint
+"""
+
+
+def parse_set(text: str) -> tuple[str, Any]:
+    """``section.key=value`` -> (key, value): the value as TOML, else as a plain string.
+
+    Raises :class:`SceneError` when there is no ``=`` or no key.
+    """
+    import tomllib
+
+    if "=" not in text:
+        raise SceneError(f"--set {text!r} is not of the form section.key=value")
+    key, raw = (part.strip() for part in text.split("=", 1))
+    if not key:
+        raise SceneError(f"--set {text!r} has no key: use section.key=value")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+_split_set = parse_set          # the name coupling.sweep imports
+
+
+def _first_command(argv: Sequence[str]) -> str | None:
+    for item in argv:
+        if not item.startswith("-"):
+            return item
+    return None
+
+
+def _optional_module(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
+    """The argument parser. The ``mesh`` (and ``sweep``) options are added only when that
+    subcommand is the one being run, so their modules are imported lazily."""
+    parser = argparse.ArgumentParser(
+        prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Projectiles penetrating concrete: axisymmetric SPH target (HJC concrete)\n"
+                    "coupled to a finite-element projectile (Song & Cai 2003).",
+        epilog=_UNITS_EPILOG)
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="more log output (-vv for debug)")
+    has_sweep = _optional_module("coupling.sweep")
+    commands = "run,render,mesh" + (",sweep" if has_sweep else "")
+    sub = parser.add_subparsers(dest="command", metavar=f"{{{commands}}}", required=True)
+    chosen = _first_command(argv)
+
+    run = sub.add_parser(
+        "run", help="run a scene (a built-in name or a TOML file)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Load a scene, apply the overrides, size the target from Forrestal's\n"
+                    "depth (every 'auto'), run the coupled simulation and write the run\n"
+                    "directory (scene.toml, history.csv, frames/, summary.json, final.png).",
+        epilog=_RUN_EPILOG)
+    run.add_argument("scene", nargs="?", default=None, metavar="SCENE",
+                     help="built-in scene name or path to a .toml file (default: forrestal)")
+    run.add_argument("--velocity", metavar="M_S",
+                     help='striking velocity [m/s] (e.g. 670 or "1.1 km/s"), > 0 and <= 5000')
+    run.add_argument("--dx", metavar="M",
+                     help='finest particle spacing of the target [m] (e.g. 0.002 or "2 mm"), '
+                          "<= the projectile radius (diameter / 2)")
+    run.add_argument("--projectile", choices=("rigid", "elastic"),
+                     help="projectile model: rigid body or elastic finite elements")
+    run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                     help="override any scene key, section.key=value (repeatable; see below)")
+    run.add_argument("--out", metavar="DIR", type=Path,
+                     help="run directory (default runs/<scene>_<velocity>ms_<timestamp>)")
+    run.add_argument("--frames", type=int, metavar="N",
+                     help="number of VTK frames over the run, 0 = none (scene default 50)")
+    run.add_argument("--no-render", action="store_true",
+                     help="do not render final.png at the end")
+    run.add_argument("--end-time", metavar="S",
+                     help='simulated end time [s] (e.g. 0.0015 or "1.5 ms") or "auto" '
+                          "(3 x Forrestal depth / velocity + 0.2 ms)")
+    run.add_argument("--threads", type=int, metavar="N",
+                     help="numba threads, 0 = all cores (scene default 0)")
+    run.add_argument("--resume", metavar="DIR", type=Path,
+                     help="continue the run in DIR from its checkpoint (its scene.toml is used; "
+                          "no other scene options allowed)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    render = sub.add_parser(
+        "render", help="render a frame of a run directory to PNG (off-screen)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Picture of one frame: the half-section mirrored about the axis, z (depth)\n"
+                    "downward, lengths in mm, a colour map of one particle field.",
+        epilog="Fields: damage [-], pressure [MPa], equivalent_stress (von_mises) [MPa], "
+               "density [kg/m^3], or any other particle array stored in the frames.")
+    render.add_argument("run_dir", metavar="DIR", type=Path, help="a run directory")
+    render.add_argument("--field", default="damage",
+                        help="particle field to colour by (default damage)")
+    render.add_argument("--frame", type=int, default=-1, metavar="K",
+                        help="frame index, negative from the end (default -1, the last)")
+    render.add_argument("--out", type=Path, metavar="PNG",
+                        help="picture file (default DIR/<field>_<step>.png)")
+
+    mesh = sub.add_parser(
+        "mesh", help="mesh a projectile (gmsh) and write .msh/.vtu",
+        description="Mesh an ogive-nose projectile; lengths in m, density in kg/m^3.",
+        epilog=_UNITS_EPILOG)
+    if chosen == "mesh":
+        from . import mesh_cli
+        mesh_cli.add_arguments(mesh)
+
+    if has_sweep:
+        sweep = sub.add_parser("sweep", help="run a velocity sweep (coupling.sweep)",
+                               epilog=_UNITS_EPILOG)
+        if chosen == "sweep":
+            importlib.import_module("coupling.sweep").add_arguments(sweep)
+    return parser
+
+
+def _default_out_dir(scene) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    return Path("runs") / f"{scene.name}_{scene.impact.velocity:g}ms_{stamp}"
+
+
+def _scene_for_run(args: argparse.Namespace):
+    """Load the scene and apply the command-line overrides in order."""
+    from .scene import load_scene
+
+    scene = load_scene(args.scene or "forrestal")
+    values: dict[str, Any] = {}
+    if args.velocity is not None:
+        values["impact.velocity"] = args.velocity
+    if args.dx is not None:
+        values["target.dx"] = args.dx
+    if args.projectile is not None:
+        values["projectile.model"] = args.projectile
+    for text in args.sets:
+        key, value = parse_set(text)
+        values[key] = value
+    if args.frames is not None:
+        values["output.frames"] = args.frames
+    if args.end_time is not None:
+        values["numerics.end_time"] = args.end_time
+    if args.threads is not None:
+        values["numerics.threads"] = args.threads
+    if args.no_render:
+        values["output.render"] = False
+    return scene.with_values(values) if values else scene
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    if args.resume is not None:
+        given = [flag for flag, value in (("SCENE", args.scene), ("--velocity", args.velocity),
+                                          ("--dx", args.dx), ("--projectile", args.projectile),
+                                          ("--set", args.sets or None), ("--out", args.out),
+                                          ("--frames", args.frames),
+                                          ("--end-time", args.end_time),
+                                          ("--threads", args.threads)) if value is not None]
+        if given:
+            raise SceneError(f"--resume continues the stored scene of {str(args.resume)!r}: "
+                             f"{', '.join(given)} cannot be given with it")
+        from .output import RunWriter
+        out_dir = args.resume
+        scene = RunWriter(out_dir, resume=True).read_scene()    # checks before computing
+    else:
+        scene = _scene_for_run(args).resolved()
+        out_dir = args.out or _default_out_dir(scene)
+    from .simulation import run_scene
+
+    print(f"{PROG}: {scene.name} at {scene.impact.velocity:g} m/s, dx {scene.target.dx * 1e3:g} mm,"
+          f" target {scene.target.radius * 1e3:.0f} x {scene.target.thickness * 1e3:.0f} mm, "
+          f"end time {scene.numerics.end_time * 1e3:.3g} ms -> {out_dir}", flush=True)
+    summary = run_scene(scene, out_dir=out_dir, resume=args.resume is not None,
+                        progress=not args.no_progress,
+                        render=False if args.no_render else None)
+    _print_summary(summary, out_dir)
+    return 0
+
+
+def _print_summary(summary: dict, out_dir: Path) -> None:
+    depth = summary.get("penetration_depth_m")
+    ref = summary.get("reference_depth_m")
+    status = summary.get("status")
+    parts = []
+    if status:
+        parts.append(f"status {status}")
+    if isinstance(depth, (int, float)):
+        parts.append(f"depth {depth * 1e3:.1f} mm")
+    if isinstance(ref, (int, float)):
+        parts.append(f"Forrestal {ref * 1e3:.1f} mm")
+        if isinstance(depth, (int, float)) and ref > 0:
+            parts.append(f"ratio {depth / ref:.3f}")
+    wall = summary.get("wall_time_s")
+    if isinstance(wall, (int, float)):
+        parts.append(f"wall {wall:.1f} s")
+    print(f"{PROG}: " + ", ".join(parts) + f"; results in {out_dir}")
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from .render import render_run
+
+    png = render_run(args.run_dir, field=args.field, frame=args.frame, out_png=args.out)
+    if png is None:
+        print(f"{PROG}: rendering failed (no working off-screen VTK backend?); the frames in "
+              f"{args.run_dir / 'frames'} open in ParaView", file=sys.stderr)
+        return 1
+    print(png)
+    return 0
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip() or type(exc).__name__
+    return " ".join(line.strip() for line in text.splitlines() if line.strip())
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``penetrate``; returns the exit code (0 ok, 1 failed, 2 user error)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        parser = build_parser(argv)
+        args = parser.parse_args(argv)
+    except SystemExit as exc:                  # argparse: --help (0) or a usage error (2)
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    except USER_ERRORS as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
+                        format=f"{PROG}: %(levelname)s: %(message)s")
+    try:
+        if args.command == "run":
+            return _cmd_run(args)
+        if args.command == "render":
+            return _cmd_render(args)
+        if args.command == "mesh":
+            from . import mesh_cli
+            return int(mesh_cli.run(args))
+        if args.command == "sweep":
+            return int(importlib.import_module("coupling.sweep").run(args))
+        parser.error(f"unknown command {args.command!r}")
+    except USER_ERRORS as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,289 @@
+"""Node-to-particle penalty contact between the projectile surface and the SPH particles.
+
+The projectile's contact surface is a polyline of segments in the (r, z) half-plane (``fem.Surface``);
+each SPH particle is a disc of contact radius ``rc_i`` (half its current spacing). A particle whose
+disc overlaps the surface, or whose centre has crossed it, is pushed out along the line joining it to
+the closest point ``c`` of the surface:
+
+    g_i   = rc_i - d_i            (centre outside, d_i = |x_i - c|),   g_i = rc_i + d_i  (centre inside)
+    k_i   = kappa * mu_i / dt^2   (mass-scaled penalty, mu_i the reduced mass of particle and surface)
+    F_n   = max(0, k_i g_i - 2 zeta sqrt(k_i mu_i) v_n)          v_n: normal relative velocity
+    F_t   = -min(friction F_n, ...) along the tangential slip (regularised Coulomb)
+
+Because the stiffness scales with ``1/dt^2`` the contact never sets a smaller time step than the SPH
+or FE side: the contact oscillator has ``omega dt = sqrt(kappa) < 2`` for every ``kappa < 4``
+(LS-DYNA's "soft constraint" idea; ../shared/physics.md section 7 asks for a stiffness scaled by the
+target and for contact damping). The force on a particle is applied with the opposite sign to the two
+end nodes of its segment, split by the linear shape functions ``(1 - t, t)`` of the closest point, so
+the forces balance exactly and the axial momentum of projectile plus target is conserved to round-off.
+
+All forces are ring totals [N] (docs/design.md): particle masses are ring masses, and the FE nodal
+forces are ring totals too.
+
+Inside/outside: the half-section is closed by the axis, so a ray from a particle towards +r crosses
+the (non-axis) surface an odd number of times exactly when the particle is inside the body; the rear
+bore (open at the rear) is correctly outside.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+
+class ContactResult(NamedTuple):
+    """What one contact evaluation produced.
+
+    f_particles: (N, 2) ring-total forces on the particles [N]
+    f_nodes:     (n, 2) ring-total forces on the surface nodes [N] (sum equals -sum of f_particles)
+    power:       rate of work of the contact forces on the relative motion [W] (<= 0 dissipates/stores)
+    n_active:    number of particles in contact
+    n_inside:    number of particle centres inside the body
+    max_gap:     largest overlap g over the active particles [m]
+    """
+
+    f_particles: np.ndarray
+    f_nodes: np.ndarray
+    power: float
+    n_active: int
+    n_inside: int
+    max_gap: float
+
+
+@njit(cache=True)
+def _closest_on_segment(px, pz, ar, az, br, bz):
+    """Closest point of segment a-b to point p. Returns (t in [0, 1], cr, cz, distance)."""
+    er = br - ar
+    ez = bz - az
+    ll = er * er + ez * ez
+    t = 0.0
+    if ll > 0.0:
+        t = ((px - ar) * er + (pz - az) * ez) / ll
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+    cr = ar + t * er
+    cz = az + t * ez
+    dr = px - cr
+    dz = pz - cz
+    return t, cr, cz, np.sqrt(dr * dr + dz * dz)
+
+
+@njit(cache=True)
+def contact_loop(px, pv, pm, prc, cand, sx, sv, seg, nrm, smass, rigid_mass,
+                 kappa, zeta, friction, v_reg, dt, fp, fs):
+    """Penalty contact forces for the candidate particles (serial: it scatters onto the nodes).
+
+    px, pv (N, 2) particle positions [m] and velocities [m/s]; pm (N,) ring masses [kg];
+    prc (N,) contact radii [m]; cand (K,) candidate particle indices;
+    sx, sv (n, 2) surface nodes and velocities; seg (M, 2) node indices; nrm (M, 2) outward normals;
+    smass (n,) lumped ring mass of each surface node [kg]; rigid_mass > 0 for a rigid body (its total
+    mass, used as the surface mass), <= 0 for a deformable one; kappa penalty factor [-]; zeta damping
+    ratio [-]; friction Coulomb coefficient [-]; v_reg slip-velocity regularisation [m/s]; dt [s].
+    fp (N, 2) and fs (n, 2) are zeroed by the caller and accumulated here [N].
+
+    Returns (power [W], n_active, n_inside, max_gap [m]).
+    """
+    power = 0.0
+    n_active = 0
+    n_inside = 0
+    max_gap = 0.0
+    nseg = seg.shape[0]
+    inv_dt2 = 1.0 / (dt * dt)
+    for q in range(cand.shape[0]):
+        i = cand[q]
+        x0 = px[i, 0]
+        x1 = px[i, 1]
+        best = 1e300
+        kbest = -1
+        tbest = 0.0
+        cr_b = 0.0
+        cz_b = 0.0
+        crossings = 0
+        for k in range(nseg):
+            a = seg[k, 0]
+            b = seg[k, 1]
+            ar = sx[a, 0]
+            az = sx[a, 1]
+            br = sx[b, 0]
+            bz = sx[b, 1]
+            # ray from the particle towards +r
+            if (az > x1) != (bz > x1):
+                rcross = ar + (x1 - az) * (br - ar) / (bz - az)
+                if rcross > x0:
+                    crossings += 1
+            t, cr, cz, d = _closest_on_segment(x0, x1, ar, az, br, bz)
+            if d < best:
+                best = d
+                kbest = k
+                tbest = t
+                cr_b = cr
+                cz_b = cz
+        if kbest < 0:
+            continue
+        inside = (crossings % 2) == 1
+        rc = prc[i]
+        if inside:
+            gap = rc + best
+        else:
+            gap = rc - best
+        if gap <= 0.0:
+            continue
+        # direction pushing the particle out of the body
+        if best > 1e-12 * rc:
+            if inside:
+                nr = (cr_b - x0) / best
+                nz = (cz_b - x1) / best
+            else:
+                nr = (x0 - cr_b) / best
+                nz = (x1 - cz_b) / best
+        else:
+            nr = nrm[kbest, 0]
+            nz = nrm[kbest, 1]
+        a = seg[kbest, 0]
+        b = seg[kbest, 1]
+        t = tbest
+        vsr = (1.0 - t) * sv[a, 0] + t * sv[b, 0]
+        vsz = (1.0 - t) * sv[a, 1] + t * sv[b, 1]
+        vrr = pv[i, 0] - vsr
+        vrz = pv[i, 1] - vsz
+        vn = vrr * nr + vrz * nz
+        if rigid_mass > 0.0:
+            ms = rigid_mass
+        else:
+            ms = (1.0 - t) * smass[a] + t * smass[b]
+        mi = pm[i]
+        mu = mi * ms / (mi + ms)
+        k_pen = kappa * mu * inv_dt2
+        fn = k_pen * gap - 2.0 * zeta * np.sqrt(k_pen * mu) * vn
+        if fn <= 0.0:
+            continue
+        fr = fn * nr
+        fz = fn * nz
+        if friction > 0.0:
+            vtr = vrr - vn * nr
+            vtz = vrz - vn * nz
+            vt = np.sqrt(vtr * vtr + vtz * vtz)
+            if vt > 0.0:
+                scale = friction * fn / np.sqrt(vt * vt + v_reg * v_reg)
+                fr -= scale * vtr
+                fz -= scale * vtz
+        fp[i, 0] += fr
+        fp[i, 1] += fz
+        fs[a, 0] -= (1.0 - t) * fr
+        fs[a, 1] -= (1.0 - t) * fz
+        fs[b, 0] -= t * fr
+        fs[b, 1] -= t * fz
+        power += fr * vrr + fz * vrz
+        n_active += 1
+        if inside:
+            n_inside += 1
+        if gap > max_gap:
+            max_gap = gap
+    return power, n_active, n_inside, max_gap
+
+
+@njit(cache=True)
+def contact_radius(x, m, rho, axisymmetric):
+    """Contact radius of each particle: half its current spacing sqrt(A_i) [m].
+
+    A_i = m_i / (rho_i 2 pi r_i) in axisymmetric geometry (ring mass), m_i / rho_i in planar.
+    x (N, 2), m (N,), rho (N,) -> (N,).
+    """
+    n = x.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        if axisymmetric:
+            area = m[i] / (rho[i] * 2.0 * np.pi * max(x[i, 0], 1e-300))
+        else:
+            area = m[i] / rho[i]
+        out[i] = 0.5 * np.sqrt(area)
+    return out
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Contact settings.
+
+    kappa: penalty factor [-], the contact oscillator's (omega dt)^2; 0 < kappa < 1 keeps it well
+        inside the explicit stability limit (omega dt < 2).
+    zeta: fraction of critical damping of the contact oscillator [-].
+    friction: Coulomb coefficient [-] (0: frictionless).
+    v_reg: slip velocity below which friction is regularised [m/s].
+    """
+
+    kappa: float = 0.2
+    zeta: float = 0.5
+    friction: float = 0.0
+    v_reg: float = 0.1
+
+
+class Contact:
+    """Penalty contact between one body surface and the SPH particles (see module docstring).
+
+    ``forces(particles, surface, dt, rigid_mass)`` returns a :class:`ContactResult`; the caller applies
+    ``f_particles`` to the target and ``f_nodes`` to the body before both advance by the same ``dt``.
+    """
+
+    def __init__(self, params: ContactParams = ContactParams(), axisymmetric: bool = True):
+        self.params = params
+        self.axisymmetric = axisymmetric
+
+    def stable_dt(self) -> float:
+        """The contact sets no step limit of its own (its stiffness scales with 1/dt^2) [s]."""
+        return np.inf
+
+    def candidates(self, x: np.ndarray, rc: np.ndarray, surface, dt: float) -> np.ndarray:
+        """Indices of particles whose disc may touch the surface: inside its bounding box grown by
+        the largest contact radius plus the distance either side can travel in one step."""
+        sx = surface.x
+        vmax = float(np.max(np.abs(surface.v))) if len(surface.v) else 0.0
+        grow = 2.0 * float(rc.max(initial=0.0)) + 2.0 * vmax * dt
+        lo = sx.min(axis=0) - grow
+        hi = sx.max(axis=0) + grow
+        mask = (x[:, 0] >= lo[0]) & (x[:, 0] <= hi[0]) & (x[:, 1] >= lo[1]) & (x[:, 1] <= hi[1])
+        return np.flatnonzero(mask).astype(np.int64)
+
+    def forces(self, x: np.ndarray, v: np.ndarray, m: np.ndarray, rho: np.ndarray, surface,
+               dt: float, rigid_mass: float = 0.0) -> ContactResult:
+        """Contact forces for one step.
+
+        x, v (N, 2) particle positions [m] and velocities [m/s]; m (N,) ring masses [kg];
+        rho (N,) densities [kg/m^3]; surface: ``fem.Surface``; dt: the step [s];
+        rigid_mass: total body mass for a rigid body [kg], 0 for a deformable one.
+        """
+        p = self.params
+        rc = contact_radius(x, m, rho, self.axisymmetric)
+        cand = self.candidates(x, rc, surface, dt)
+        fp = np.zeros_like(x)
+        fs = np.zeros_like(surface.x)
+        if cand.size == 0:
+            return ContactResult(fp, fs, 0.0, 0, 0, 0.0)
+        power, n_active, n_inside, max_gap = contact_loop(
+            x, v, m, rc, cand, surface.x, surface.v, surface.segments, surface.normals,
+            surface.mass, float(rigid_mass), p.kappa, p.zeta, p.friction, p.v_reg, dt, fp, fs)
+        return ContactResult(fp, fs, power, n_active, n_inside, max_gap)
+
+    def count_inside(self, x: np.ndarray, surface) -> int:
+        """Number of particle centres inside the body (for tests and diagnostics)."""
+        return int(np.count_nonzero(inside_body(x, surface)))
+
+
+def inside_body(x: np.ndarray, surface) -> np.ndarray:
+    """Boolean (N,): is each point (r, z) inside the body's half-section? Vectorised ray casting."""
+    sx = surface.x
+    a = sx[surface.segments[:, 0]]
+    b = sx[surface.segments[:, 1]]
+    out = np.zeros(len(x), dtype=bool)
+    for k in range(len(a)):
+        az, bz = a[k, 1], b[k, 1]
+        if az == bz:
+            continue
+        straddle = (az > x[:, 1]) != (bz > x[:, 1])
+        rcross = a[k, 0] + (x[:, 1] - az) * (b[k, 0] - a[k, 0]) / (bz - az)
+        out ^= straddle & (rcross > x[:, 0])
+    return out

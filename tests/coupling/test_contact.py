@@ -1,0 +1,115 @@
+"""Contact between a projectile surface and particles, without the SPH target.
+
+Free particles (no pair forces) fly at the Forrestal projectile; only contact acts. These tests pin
+what the contact itself must guarantee: equal and opposite forces, axial momentum of body plus
+particles conserved to round-off, no particle centre ending inside the body even at 1126 m/s and
+above, and the same code serving the rigid and the elastic body.
+"""
+
+import numpy as np
+import pytest
+
+from coupling.contact import Contact, ContactParams, contact_radius, inside_body
+from fem import make_body
+from meshes import forrestal_1996, mesh_projectile
+
+
+@pytest.fixture(scope="module")
+def mesh():
+    return mesh_projectile(forrestal_1996(), size=1.5e-3)
+
+
+def _cloud(dx, r_max, z0, z1):
+    """Square lattice of particle centres (r, z) with ring masses of concrete (2440 kg/m^3)."""
+    r = np.arange(dx / 2, r_max, dx)
+    z = np.arange(z0 + dx / 2, z1, dx)
+    rr, zz = np.meshgrid(r, z)
+    x = np.column_stack([rr.ravel(), zz.ravel()])
+    rho = np.full(len(x), 2440.0)
+    m = rho * 2 * np.pi * x[:, 0] * dx * dx
+    return x, m, rho
+
+
+def test_inside_body_matches_geometry(mesh):
+    body = make_body("rigid", mesh, mass=0.064)
+    body.place(z_tip=0.0, velocity=0.0)
+    s = body.surface()
+    pts = np.array([
+        [0.001, -0.010],   # in the nose, near the axis
+        [0.006, -0.050],   # in the shank wall
+        [0.002, -0.080],   # in the bore (open at the rear): outside
+        [0.007, -0.050],   # beyond the shank radius 6.45 mm
+        [0.001, 0.0005],   # ahead of the tip
+        [0.003, -0.0885],  # in the bore mouth
+        [0.005, -0.0885],  # in the rear wall ring
+    ])
+    assert inside_body(pts, s).tolist() == [True, True, False, False, False, False, True]
+
+
+def test_single_particle_force_is_normal_and_balanced(mesh):
+    body = make_body("rigid", mesh, mass=0.064)
+    body.place(z_tip=0.0, velocity=0.0)
+    s = body.surface()
+    dx = 1e-3
+    # one particle just beside the shank, overlapping it by a quarter spacing
+    x = np.array([[0.00645 + 0.25 * dx, -0.05]])
+    rho = np.array([2440.0])
+    m = rho * 2 * np.pi * x[:, 0] * dx * dx
+    v = np.zeros_like(x)
+    c = Contact(ContactParams(kappa=0.2, zeta=0.0))
+    res = c.forces(x, v, m, rho, s, dt=1e-7, rigid_mass=body.total_mass)
+    rc = contact_radius(x, m, rho, True)[0]
+    assert rc == pytest.approx(0.5 * dx, rel=1e-12)
+    mu = m[0] * body.total_mass / (m[0] + body.total_mass)
+    expected = 0.2 * mu / 1e-14 * (rc - 0.25 * dx)
+    assert res.n_active == 1
+    assert res.f_particles[0, 0] == pytest.approx(expected, rel=1e-9)   # pushed outward in r
+    assert abs(res.f_particles[0, 1]) < 1e-9 * expected                # no axial part on the shank
+    np.testing.assert_allclose(res.f_nodes.sum(axis=0), -res.f_particles.sum(axis=0), rtol=1e-14)
+    # far away: nothing
+    res = c.forces(x + [0.01, 0.0], v, m, rho, s, dt=1e-7, rigid_mass=body.total_mass)
+    assert res.n_active == 0 and not res.f_particles.any()
+
+
+def _fly(body, x, m, rho, v_rel, n_steps, dt, kappa=0.2):
+    """Free particles at rest hit by the body moving at v_rel; leapfrog with contact only.
+
+    Returns (largest per-step relative momentum change, particles inside at the end, max inside
+    at any step)."""
+    body.place(z_tip=x[:, 1].min() - 0.6e-3, velocity=v_rel)
+    v = np.zeros_like(x)
+    contact = Contact(ContactParams(kappa=kappa))
+    p0 = body.axial_momentum() + (m * v[:, 1]).sum()
+    worst = 0.0
+    max_inside = 0
+    rigid_mass = body.total_mass if body.model == "rigid" else 0.0
+    for _ in range(n_steps):
+        p_before = body.axial_momentum() + (m * v[:, 1]).sum()
+        res = contact.forces(x, v, m, rho, body.surface(), dt, rigid_mass)
+        body.advance(res.f_nodes, dt)
+        v += dt * res.f_particles / m[:, None]
+        x += dt * v
+        x[:, 0] = np.abs(x[:, 0])
+        p_after = body.axial_momentum() + (m * v[:, 1]).sum()
+        worst = max(worst, abs(p_after - p_before) / abs(p0))
+        max_inside = max(max_inside, int(inside_body(x, body.surface()).sum()))
+    # the body must have pushed the particles: the contact is not vacuous
+    assert np.count_nonzero(np.hypot(v[:, 0], v[:, 1]) > 0.2 * v_rel) >= 3
+    return worst, int(inside_body(x, body.surface()).sum()), max_inside
+
+
+@pytest.mark.parametrize("model", ["rigid", "elastic"])
+@pytest.mark.parametrize("speed", [1126.0, 3000.0])
+def test_high_speed_no_penetration_and_momentum(mesh, model, speed):
+    body = make_body(model, mesh, mass=0.064)
+    dx = 1e-3
+    x, m, rho = _cloud(dx, 0.012, 0.0, 0.01)
+    # the time step the SPH target would take at this spacing (cfl 0.3, h = 1.128 dx)
+    dt = 0.3 * 1.128 * dx / (3831.0 + speed)
+    if model == "elastic":
+        dt = min(dt, body.stable_dt())
+    n_steps = int(0.006 / (speed * dt))  # 6 mm of travel into the cloud
+    worst, inside_end, max_inside = _fly(body, x, m, rho, speed, n_steps, dt)
+    assert worst < 1e-12
+    assert inside_end == 0
+    assert max_inside == 0
