@@ -1,0 +1,578 @@
+"""SPH particle loops (numba): per-particle preparation, velocity gradient, pair forces.
+
+The pair loops run ``prange`` over particles i and write row i only; neighbour rows are sorted by
+j (sph.neighbours), so the sums do not depend on the thread count. The cheap per-particle loops
+are serial (a parallel region costs more than they do when the cores are shared).
+
+Discrete equations (Song & Cai 2003 eqs. 4-5 and 8-15, re-derived; physics.md section 2)
+-------------------------------------------------------------------------------------------
+Particles are rings (axisymmetric) of mass m_i = rho_i V_i, ring volume V_i = w_i A_i with the
+ring weight w_i = 2 pi r_i and A_i the area in the r-z plane (planar: w_i = 1, V_i = A_i);
+eta_i = m_i / A_i = w_i rho_i is the ring density. Pair weight om_ij = (w_i + w_j) / 2.
+
+Strain rate (eqs. 10-15 in difference form) with the kernel-gradient correction C_i, so that it
+is exact for every linear velocity field (in the bulk, next to the axis and at the mirror wall):
+
+    (grad v)_i = sum_j (A_j om_ij / w_i) (v_j - v_i) (x) C_i grad_i W_ij,
+    M_i = sum_j (A_j om_ij / w_i) (x_j - x_i) (x) grad_i W_ij,   C_i = (1 - b_i) I + b_i M_i^-T,
+    b_i = 1 for det M_i >= DET_HI, smoothly -> 0 at det M_i <= DET_LO (free corners; full
+          correction there would stiffen a particle beyond the CFL limit),
+    d_rr = du/dr, d_zz = dv/dz, d_rz = 1/2 (du/dz + dv/dr), w_rz = 1/2 (du/dz - dv/dr),
+    d_tt = u_i / r_i  (the ring's own hoop rate; eq. 13 is a kernel-smoothed version of it).
+
+Forces: the exact transpose (conjugate) of that operator, so that the forces do precisely the
+work the stress does on the strain rate, sum_i m_i a_i . v_i = -sum_i V_i sigma_i : d_i (tested
+to 1e-11). This is what keeps the scheme stable and energy-consistent: non-conjugate pairings
+(e.g. the ring-density form of eqs. 4-5 with these strain rates, or a hoop force that is not the
+transpose of d_tt) have a growing shear mode at the axis. With S_i = sigma_i C_i (in-plane 2x2):
+
+    a_i = sum_j (A_j / eta_i) [om_ij (S_i + S_j) - Q_ij (w_i + w_j) I
+                               + f_ij^n om_ij (R_i + R_j)] . grad_i W_ij
+          - e_r 2 pi sigma_tt,i / eta_i                (the hoop ring force -2 pi A_i sigma_tt,i)
+
+The bracket is symmetric in i, j and grad_i W_ij antisymmetric: m_i a_ij = -m_j a_ji, so
+z-momentum (planar: both components) is conserved pair by pair to round-off. In the bulk
+(uniform C) a uniform stress with sigma_rr = sigma_tt, sigma_rz = 0 gives exactly zero force,
+and a linear stress field gives the exact divergence.
+
+Artificial viscosity (eqs. 8-9, the quadratic term corrected to C_Q rho mu^2):
+    mu_ij = h_ij (v_ij . x_ij) / (r_ij^2 + eps h_ij^2),
+    Q_ij = C_L rho_ij c_ij |mu_ij| + C_Q rho_ij mu_ij^2  for v_ij . x_ij < 0 (else 0),
+rho_ij, c_ij the pair means; Q is added to the normal in-plane stress of both particles (not
+corrected), and heats the pair equally: de_i/dt += 1/2 sum_j (A_j / eta_i) Q_ij (w_i + w_j)
+v_ij . grad_i W_ij (>= 0; the viscous forces remove exactly this kinetic energy).
+
+Artificial stress (Gray, Monaghan & Swift 2001), optional: R_i = -eps_as (positive principal
+parts of the in-plane stress sigma_i) rotated back; f_ij = W(r_ij, h_ij) / W(dp_ij, h_ij), dp_ij
+the mean initial spacing, exponent n.
+
+Mirror particles (physics.md section 7): the axis r = 0 (and, if confined, the outer wall r = R)
+is a symmetry line. Every neighbour j (and i itself) has an image j' at r -> -r_j (or 2R - r_j)
+with u -> -u and the in-plane tensors reflected (s_rz, S_rz, S_zr, R_rz -> minus), the same
+mass, density and area, and the ring weight continued linearly through the mirror (w_j' = -w_j
+at the axis, 4 pi R - w_j at the wall; planar: w_j). Images enter the rates of real particles
+only and are never integrated; an image of j can be within reach of i only if j is, so the real
+neighbour list suffices. In the force the image pair carries the transpose terms of both
+stencils, (A_j / eta_i) [om(i, j') S_i + om(j, i') S_j'] . grad_i W(x_i - x_j'), so the (i, j')
+and (j, i') z-forces cancel exactly (a frictionless mirror; radial momentum goes to the mirror).
+With the linearly continued weights the corrected gradient stays exact next to the axis. The one
+residual: the image pairs carry no force for an isotropic stress (om(i, j') = -om(j, i') at the
+axis), which leaves 0.025 p / (rho dx) of radial force at r = dx/2 under a uniform pressure p
+(static strain error ~0.025 p / (rho c^2)).
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .kernel import dw_cubic, w_cubic
+
+TWO_PI = 2.0 * math.pi
+NPK = 24
+"""Columns of the packed per-particle array of :func:`prepare_loop`."""
+
+DET_LO = 0.3
+DET_HI = 0.5
+"""The kernel-gradient correction is blended in between det(M_i) = DET_LO (none: free corners
+and faces, where a full correction would stiffen the particle beyond the CFL limit) and DET_HI
+(full; the bulk has det M = 0.977, next to the axis with the mirror images 1.0-1.2) [-]."""
+
+
+@njit(cache=True)
+def prepare_loop(x, v, m, rho, c, p, s, dx0, cm, axisym, r_floor, use_as, as_eps,
+                 area, hh, reff, pk):
+    """Per-particle quantities at the current state (writes row i of every output).
+
+    x (N, 2) [m], v (N, 2) [m/s], m (N,) [kg], rho (N,), c (N,) [m/s], p (N,) [Pa], s (N, 4) [Pa],
+    dx0 (N,) [m], cm (N, 4) the gradient correction C_i (rr, rz, zr, zz) of the last
+    :func:`gradient_loop`; axisym: bool; r_floor: the radius in the ring factors is
+    max(r, r_floor dx0) [-]; use_as, as_eps: artificial stress switch and epsilon.
+    Outputs: area (N,) A [m^2], hh (N,) sqrt(A/pi) [m], reff (N,) [m], and pk (N, NPK), packed
+    per particle for the pair loops (the gradient loop reads only the first 7, one cache line):
+    0 r, 1 z, 2 u, 3 v, 4 hh, 5 w (ring weight 2 pi reff, or 1), 6 A, 7 m, 8 rho, 9 c, 10 dx0,
+    11-14 S = sigma C (rr, rz, zr, zz), 15-17 R (rr, zz, rz), 18 eta = w rho, 19-22 C, 23 unused.
+    """
+    n = x.shape[0]
+    for i in range(n):
+        if axisym:
+            re = max(x[i, 0], r_floor * dx0[i])
+            wgt = TWO_PI * re
+        else:
+            re = 1.0
+            wgt = 1.0
+        a = m[i] / (wgt * rho[i])
+        area[i] = a
+        hh[i] = math.sqrt(a / math.pi)
+        reff[i] = re
+        srr = s[i, 0] - p[i]
+        szz = s[i, 1] - p[i]
+        srz = s[i, 3]
+        c00 = cm[i, 0]
+        c01 = cm[i, 1]
+        c10 = cm[i, 2]
+        c11 = cm[i, 3]
+        pk[i, 11] = srr * c00 + srz * c10
+        pk[i, 12] = srr * c01 + srz * c11
+        pk[i, 13] = srz * c00 + szz * c10
+        pk[i, 14] = srz * c01 + szz * c11
+        if use_as:
+            # principal values of the in-plane stress [[srr, srz], [srz, szz]]
+            mean = 0.5 * (srr + szz)
+            half = 0.5 * (srr - szz)
+            rad = math.sqrt(half * half + srz * srz)
+            l1 = mean + rad
+            l2 = mean - rad
+            if rad > 0.0:
+                th = 0.5 * math.atan2(srz, half)
+                cs = math.cos(th)
+                sn = math.sin(th)
+            else:
+                cs = 1.0
+                sn = 0.0
+            r1 = -as_eps * l1 if l1 > 0.0 else 0.0
+            r2 = -as_eps * l2 if l2 > 0.0 else 0.0
+            pk[i, 15] = r1 * cs * cs + r2 * sn * sn
+            pk[i, 16] = r1 * sn * sn + r2 * cs * cs
+            pk[i, 17] = (r1 - r2) * cs * sn
+        else:
+            pk[i, 15] = 0.0
+            pk[i, 16] = 0.0
+            pk[i, 17] = 0.0
+        pk[i, 0] = x[i, 0]
+        pk[i, 1] = x[i, 1]
+        pk[i, 2] = v[i, 0]
+        pk[i, 3] = v[i, 1]
+        pk[i, 7] = m[i]
+        pk[i, 5] = wgt
+        pk[i, 8] = rho[i]
+        pk[i, 9] = c[i]
+        pk[i, 10] = dx0[i]
+        pk[i, 6] = a
+        pk[i, 4] = hh[i]
+        pk[i, 18] = wgt * rho[i]
+        pk[i, 19] = c00
+        pk[i, 20] = c01
+        pk[i, 21] = c10
+        pk[i, 22] = c11
+        pk[i, 23] = 0.0
+
+
+@njit(cache=True)
+def _pair(dxr, dz, h, uir, uiz, ujr, ujz, p0, p1, p2, p3, r0, r1, r2, wsum, aj_eta,
+          rho_ij, c_ij, dp, c_l, c_q, eps, use_as, as_n):
+    """One pair (i, j or an image of j): returns (a_r, a_z, de_visc, |mu|, av_r, av_z) for i.
+
+    p0..p3: the stress bracket om_o S_i + om_x S_j (rr, rz, zr, zz) [Pa m]; r0..r2: the
+    artificial-stress bracket (rr, zz, rz) [Pa m]; wsum = w_i + w_j [m] (viscosity);
+    aj_eta = A_j / eta_i [m^3/kg]. Returns the acceleration of i from j [m/s^2], the viscous
+    heating rate of i [W/kg], |mu_ij| [m/s] (0 when not approaching) and the viscous part of the
+    acceleration (av_r, av_z) [m/s^2].
+    """
+    d2 = dxr * dxr + dz * dz
+    if d2 >= 4.0 * h * h or d2 <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    d = math.sqrt(d2)
+    dwv = aj_eta * dw_cubic(d, h) / d
+    gr = dwv * dxr
+    gz = dwv * dz
+    vr = uir - ujr
+    vz = uiz - ujz
+    vx = vr * dxr + vz * dz
+    de = 0.0
+    amu = 0.0
+    pq = 0.0
+    if vx < 0.0:
+        mu = h * vx / (d2 + eps * h * h)
+        amu = -mu
+        pq = rho_ij * (c_l * c_ij * amu + c_q * mu * mu) * wsum
+        p0 -= pq
+        p3 -= pq
+        de = 0.5 * pq * (vr * gr + vz * gz)
+    if use_as:
+        f = w_cubic(d, h) / w_cubic(dp, h)
+        if as_n == 4.0:
+            f2 = f * f
+            fn = f2 * f2
+        else:
+            fn = f ** as_n
+        p0 += fn * r0
+        p3 += fn * r1
+        p1 += fn * r2
+        p2 += fn * r2
+    return p0 * gr + p1 * gz, p2 * gr + p3 * gz, de, amu, -pq * gr, -pq * gz
+
+
+@njit(cache=True, parallel=True)
+def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c_l, c_q, eps,
+               use_as, as_n, a, devis, mumax, avis):
+    """Pair forces, viscosity, artificial stress and the hoop term (module docstring).
+
+    pk (N, NPK) from :func:`prepare_loop`; sig_tt (N,) total hoop stress s_tt - p [Pa];
+    idx (N, cap) int32 / cnt (N,) the neighbour list; mirror_axis: images across r = 0; wall:
+    images across r = r_wall [m]; reach: a particle farther than this from a mirror has no image
+    in reach (2 (hh_i + max hh) bounds it) [m]. Writes a (N, 2) [m/s^2], devis (N,) viscous
+    heating rate [W/kg], mumax (N,) largest |mu_ij| [m/s] (for the viscous time-step limit) and
+    avis (N, 2) the viscous part of a [m/s^2].
+    """
+    n = pk.shape[0]
+    ww = 2.0 * TWO_PI * r_wall if axisym else 0.0     # w(2R - r) = ww - w(r) (axisymmetric)
+    for i in prange(n):
+        ri = pk[i, 0]
+        zi = pk[i, 1]
+        uir = pk[i, 2]
+        uiz = pk[i, 3]
+        wi = pk[i, 5]
+        rhoi = pk[i, 8]
+        ci = pk[i, 9]
+        dxi = pk[i, 10]
+        hi = pk[i, 4]
+        si0 = pk[i, 11]
+        si1 = pk[i, 12]
+        si2 = pk[i, 13]
+        si3 = pk[i, 14]
+        ti0 = pk[i, 15]
+        ti1 = pk[i, 16]
+        ti2 = pk[i, 17]
+        etai = pk[i, 18]
+        ar = 0.0
+        az = 0.0
+        de = 0.0
+        mum = 0.0
+        avr = 0.0
+        avz = 0.0
+        nc = cnt[i]
+        # real neighbours, ascending j
+        for kk in range(nc):
+            j = idx[i, kk]
+            h = hi + pk[j, 4]
+            dz = zi - pk[j, 1]
+            dxr = ri - pk[j, 0]
+            if dz * dz + dxr * dxr >= 4.0 * h * h:
+                continue
+            wj = pk[j, 5]
+            wsum = wi + wj
+            om = 0.5 * wsum                  # the pair's mean ring weight (w_i + w_j) / 2
+            fr, fz, dd, am, vr_, vz_ = _pair(dxr, dz, h, uir, uiz, pk[j, 2], pk[j, 3],
+                                   om * (si0 + pk[j, 11]), om * (si1 + pk[j, 12]),
+                                   om * (si2 + pk[j, 13]), om * (si3 + pk[j, 14]),
+                                   om * (ti0 + pk[j, 15]), om * (ti1 + pk[j, 16]),
+                                   om * (ti2 + pk[j, 17]), wsum, pk[j, 6] / etai,
+                                   0.5 * (rhoi + pk[j, 8]), 0.5 * (ci + pk[j, 9]),
+                                   0.5 * (dxi + pk[j, 10]), c_l, c_q, eps, use_as, as_n)
+            ar += fr
+            az += fz
+            de += dd
+            mum = max(mum, am)
+            avr += vr_
+            avz += vz_
+        # mirror images of i itself (kk = -1) and of its neighbours, only near a mirror
+        near_axis = mirror_axis and ri < reach
+        near_wall = wall and r_wall - ri < reach
+        if near_axis or near_wall:
+            for kk in range(-1, nc):
+                if kk < 0:
+                    j = np.int64(i)
+                else:
+                    j = np.int64(idx[i, kk])
+                rj = pk[j, 0]
+                h = hi + pk[j, 4]
+                dz = zi - pk[j, 1]
+                if dz * dz >= 4.0 * h * h:
+                    continue
+                ujr = pk[j, 2]
+                ujz = pk[j, 3]
+                wj = pk[j, 5]
+                wsum = wi + wj
+                rho_ij = 0.5 * (rhoi + pk[j, 8])
+                c_ij = 0.5 * (ci + pk[j, 9])
+                dp = 0.5 * (dxi + pk[j, 10])
+                aj_eta = pk[j, 6] / etai
+                sj0 = pk[j, 11]
+                sj1 = pk[j, 12]
+                sj2 = pk[j, 13]
+                sj3 = pk[j, 14]
+                om = 0.5 * wsum
+                r0 = om * (ti0 + pk[j, 15])      # artificial stress: om (R_i + R_j'), copied
+                r1 = om * (ti1 + pk[j, 16])
+                r2 = om * (ti2 - pk[j, 17])
+                for side in range(2):
+                    if side == 0:
+                        if not near_axis:
+                            continue
+                        dxr = ri + rj
+                        if dxr >= 2.0 * h:
+                            continue
+                        # image weights: the linear continuation of w = 2 pi r to r < 0 (planar 1)
+                        wjm = -wj if axisym else wj
+                        wim = -wi if axisym else wi
+                    else:
+                        if not near_wall:
+                            continue
+                        dxr = ri + rj - 2.0 * r_wall
+                        if -dxr >= 2.0 * h:
+                            continue
+                        wjm = ww - wj if axisym else wj
+                        wim = ww - wi if axisym else wi
+                    om_o = 0.5 * (wi + wjm)          # weight of j' in the stencil of i
+                    om_x = 0.5 * (wj + wim)          # weight of i' in the stencil of j
+                    fr, fz, dd, am, vr_, vz_ = _pair(dxr, dz, h, uir, uiz, -ujr, ujz,
+                                           om_o * si0 + om_x * sj0, om_o * si1 - om_x * sj1,
+                                           om_o * si2 - om_x * sj2, om_o * si3 + om_x * sj3,
+                                           r0, r1, r2, wsum, aj_eta,
+                                           rho_ij, c_ij, dp, c_l, c_q, eps, use_as, as_n)
+                    ar += fr
+                    az += fz
+                    de += dd
+                    mum = max(mum, am)
+                    avr += vr_
+                    avz += vz_
+        if axisym:
+            # hoop ring force -2 pi A_i sigma_tt,i per unit ring mass (conjugate to d_tt = u / r)
+            ar -= sig_tt[i] * TWO_PI / etai
+        a[i, 0] = ar
+        a[i, 1] = az
+        devis[i] = de
+        mumax[i] = mum
+        avis[i, 0] = avr
+        avis[i, 1] = avz
+
+
+@njit(cache=True)
+def _grad(dxr, dz, h, du, dv, aj):
+    """One pair's contribution to the raw gradient sums (images included).
+
+    Returns (du/dr, du/dz, dv/dr, dv/dz, M_rr, M_rz, M_zr, M_zz) with
+    M_ab = A_j (x_j - x_i)_a (grad_i W)_b (x_j - x_i = -(dxr, dz)).
+    """
+    d2 = dxr * dxr + dz * dz
+    if d2 >= 4.0 * h * h or d2 <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    d = math.sqrt(d2)
+    dwv = aj * dw_cubic(d, h) / d
+    gr = dwv * dxr
+    gz = dwv * dz
+    return (du * gr, du * gz, dv * gr, dv * gz,
+            -dxr * gr, -dxr * gz, -dz * gr, -dz * gz)
+
+
+@njit(cache=True, parallel=True)
+def gradient_loop(pk, reff, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, correct, d, w,
+                  cm):
+    """Strain rate, spin and the gradient correction (module docstring; mirror images).
+
+    pk (N, NPK) from :func:`prepare_loop` at the current x, v; reach as in :func:`force_loop`.
+    Writes d (N, 4) rr, zz, tt, rz
+    (tensor shear) [1/s], w (N,) spin w_rz = 1/2 (du/dz - dv/dr) [1/s] and cm (N, 5) the
+    correction C_i (rr, rz, zr, zz) and its blend b_i (identity, b = 0, when ``correct`` is False
+    or det M_i <= DET_LO). d_tt = u_i / reff_i (axisymmetric), 0 (planar). Pair weights
+    A_j om_ij / w_i with om_ij = (w_i + w_j) / 2, images with the continued ring weight.
+    """
+    n = pk.shape[0]
+    ww = 2.0 * TWO_PI * r_wall if axisym else 0.0
+    for i in prange(n):
+        ri = pk[i, 0]
+        zi = pk[i, 1]
+        ui = pk[i, 2]
+        vi = pk[i, 3]
+        hi = pk[i, 4]
+        wi = pk[i, 5]
+        l00 = 0.0
+        l01 = 0.0
+        l10 = 0.0
+        l11 = 0.0
+        m00 = 0.0
+        m01 = 0.0
+        m10 = 0.0
+        m11 = 0.0
+        nc = cnt[i]
+        for kk in range(nc):
+            j = idx[i, kk]
+            h = hi + pk[j, 4]
+            dz = zi - pk[j, 1]
+            dxr = ri - pk[j, 0]
+            if dz * dz + dxr * dxr >= 4.0 * h * h:
+                continue
+            g = _grad(dxr, dz, h, pk[j, 2] - ui, pk[j, 3] - vi,
+                      pk[j, 6] * 0.5 * (1.0 + pk[j, 5] / wi))
+            l00 += g[0]
+            l01 += g[1]
+            l10 += g[2]
+            l11 += g[3]
+            m00 += g[4]
+            m01 += g[5]
+            m10 += g[6]
+            m11 += g[7]
+        near_axis = mirror_axis and ri < reach
+        near_wall = wall and r_wall - ri < reach
+        if near_axis or near_wall:
+            for kk in range(-1, nc):
+                if kk < 0:
+                    j = np.int64(i)
+                else:
+                    j = np.int64(idx[i, kk])
+                h = hi + pk[j, 4]
+                dz = zi - pk[j, 1]
+                if dz * dz >= 4.0 * h * h:
+                    continue
+                rj = pk[j, 0]
+                aj = pk[j, 6] / wi
+                wj = pk[j, 5]
+                uj = pk[j, 2]
+                dv = pk[j, 3] - vi
+                for side in range(2):
+                    if side == 0:
+                        if not near_axis:
+                            continue
+                        dxr = ri + rj
+                        if dxr >= 2.0 * h:
+                            continue
+                        wjm = -wj if axisym else wj
+                    else:
+                        if not near_wall:
+                            continue
+                        dxr = ri + rj - 2.0 * r_wall
+                        if -dxr >= 2.0 * h:
+                            continue
+                        wjm = ww - wj if axisym else wj
+                    g = _grad(dxr, dz, h, -uj - ui, dv, aj * 0.5 * (wi + wjm))
+                    l00 += g[0]
+                    l01 += g[1]
+                    l10 += g[2]
+                    l11 += g[3]
+                    m00 += g[4]
+                    m01 += g[5]
+                    m10 += g[6]
+                    m11 += g[7]
+        det = m00 * m11 - m01 * m10
+        if correct and det > DET_LO:
+            # C = (1 - b) I + b M^-T, b = 0 at det M <= DET_LO rising to 1 at det M >= DET_HI
+            b = min((det - DET_LO) / (DET_HI - DET_LO), 1.0)
+            b = b * b * (3.0 - 2.0 * b)
+            inv = b / det
+            c00 = (1.0 - b) + m11 * inv
+            c01 = -m10 * inv
+            c10 = -m01 * inv
+            c11 = (1.0 - b) + m00 * inv
+        else:
+            b = 0.0
+            c00 = 1.0
+            c01 = 0.0
+            c10 = 0.0
+            c11 = 1.0
+        cm[i, 0] = c00
+        cm[i, 1] = c01
+        cm[i, 2] = c10
+        cm[i, 3] = c11
+        cm[i, 4] = b
+        # corrected gradient G = C grad W: L[a, b] = sum_c Lraw[a, c] C[b, c]
+        dudr = l00 * c00 + l01 * c01
+        dudz = l00 * c10 + l01 * c11
+        dvdr = l10 * c00 + l11 * c01
+        dvdz = l10 * c10 + l11 * c11
+        d[i, 0] = dudr
+        d[i, 1] = dvdz
+        d[i, 2] = ui / reff[i] if axisym else 0.0
+        d[i, 3] = 0.5 * (dudz + dvdr)
+        w[i] = 0.5 * (dudz - dvdr)
+
+
+@njit(cache=True)
+def kick_drift_loop(x, v, a, dt, fixed, mirror_axis, wall, r_wall, s):
+    """Leapfrog: v += dt a; x += dt v; held particles (fixed) keep v = 0; reflect across mirrors.
+
+    A particle that crosses r = 0 (or r = r_wall) is reflected: r -> -r (2 r_wall - r),
+    u -> -u, s_rz -> -s_rz (it now stands for the mirror-image ring).
+    """
+    n = x.shape[0]
+    for i in range(n):
+        if fixed[i]:
+            v[i, 0] = 0.0
+            v[i, 1] = 0.0
+            continue
+        v[i, 0] += dt * a[i, 0]
+        v[i, 1] += dt * a[i, 1]
+        x[i, 0] += dt * v[i, 0]
+        x[i, 1] += dt * v[i, 1]
+        if mirror_axis and x[i, 0] < 0.0:
+            x[i, 0] = -x[i, 0]
+            v[i, 0] = -v[i, 0]
+            s[i, 3] = -s[i, 3]
+        if wall and x[i, 0] > r_wall:
+            x[i, 0] = 2.0 * r_wall - x[i, 0]
+            v[i, 0] = -v[i, 0]
+            s[i, 3] = -s[i, 3]
+
+
+@njit(cache=True)
+def viscous_heating_scale(m, v, a, avis, devis, dt):
+    """Factor making the step's viscous heating equal the viscous work, -sum m a_vis . v^n with
+    v^n = v^{n-1/2} + dt a / 2 (call before the kick). The heating rates of the force loop use
+    v^{n-1/2}; for grid-scale oscillations that overstates the dissipation by a few per cent.
+    Returns (factor in [0, 2], viscous work rate [W])."""
+    work = 0.0
+    heat = 0.0
+    for i in range(m.shape[0]):
+        work -= m[i] * (avis[i, 0] * (v[i, 0] + 0.5 * dt * a[i, 0])
+                        + avis[i, 1] * (v[i, 1] + 0.5 * dt * a[i, 1]))
+        heat += m[i] * devis[i]
+    if heat > 0.0:
+        return min(max(work / heat, 0.0), 2.0), work
+    return 1.0, work
+
+
+@njit(cache=True)
+def _sigma_dot_d(s, p, d, i):
+    """sigma : d for particle i [Pa/s] (sigma = s - p I; rz counted twice)."""
+    return ((s[i, 0] - p[i]) * d[i, 0] + (s[i, 1] - p[i]) * d[i, 1]
+            + (s[i, 2] - p[i]) * d[i, 2] + 2.0 * s[i, 3] * d[i, 3])
+
+
+@njit(cache=True)
+def continuity_energy_pre(rho, e, s, p, d, devis, dt, rho_mid, vscale):
+    """Continuity (time-centred) and the first half of the energy update.
+
+    rho^{n+1} = rho^n (1 - dt tr d / 2) / (1 + dt tr d / 2); rho_mid = (rho^n + rho^{n+1}) / 2;
+    e += dt/2 sigma^n : d / rho_mid + dt vscale de_visc/dt.
+    """
+    n = rho.shape[0]
+    for i in range(n):
+        tr = d[i, 0] + d[i, 1] + d[i, 2]
+        h = 0.5 * dt * tr
+        r0 = rho[i]
+        r1 = r0 * (1.0 - h) / (1.0 + h)
+        rho[i] = r1
+        rm = 0.5 * (r0 + r1)
+        rho_mid[i] = rm
+        e[i] += 0.5 * dt * _sigma_dot_d(s, p, d, i) / rm + dt * vscale * devis[i]
+
+
+@njit(cache=True)
+def energy_post(e, s, p, d, dt, rho_mid, wp, dwp):
+    """Second half of the energy update with the new stress: e += dt/2 sigma^{n+1} : d / rho_mid;
+    the cumulative plastic work per unit mass wp += dwp [J/kg]."""
+    n = e.shape[0]
+    for i in range(n):
+        e[i] += 0.5 * dt * _sigma_dot_d(s, p, d, i) / rho_mid[i]
+        wp[i] += dwp[i]
+
+
+@njit(cache=True)
+def dt_loop(x, m, rho, dx0, c, v, mumax, axisym, r_floor, cfl, c_l, c_q):
+    """Stable step [s] at the current state: min_i cfl h_i / (c_i + |v_i|) and the viscous limit
+    min_i cfl h_i / (0.6 (C_L c_i + C_Q max_j |mu_ij|)), h_i = 2 sqrt(A_i / pi) from the current
+    area (as in :func:`prepare_loop`); mumax from the last force loop."""
+    n = x.shape[0]
+    best = math.inf
+    for i in range(n):
+        if axisym:
+            a = m[i] / (TWO_PI * max(x[i, 0], r_floor * dx0[i]) * rho[i])
+        else:
+            a = m[i] / rho[i]
+        h = 2.0 * math.sqrt(a / math.pi)
+        sp = math.sqrt(v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1])
+        dt1 = cfl * h / (c[i] + sp) if c[i] + sp > 0.0 else math.inf
+        vis = 0.6 * (c_l * c[i] + c_q * mumax[i])
+        dt2 = cfl * h / vis if vis > 0.0 else math.inf
+        best = min(best, dt1, dt2)
+    return best

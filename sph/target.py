@@ -1,0 +1,434 @@
+"""The SPH target stepper: neighbours, rates, external forces, leapfrog, material update.
+
+One step, as the coupled loop calls it (docs/design.md, ../shared/style.md)::
+
+    dt = target.stable_dt()        # CFL and viscous limits
+    target.compute_rates()         # neighbour list, pair forces at (x^n, sigma^n, v^{n-1/2})
+    target.add_forces(f)           # external ring-total forces [N]: a += f / m
+    target.advance(dt)             # kick, drift, strain rates, continuity, energy, material
+
+Time integration: explicit central difference (leapfrog), the velocities half a step behind the
+positions, the same scheme as the FE bodies:
+
+    v^{n+1/2} = v^{n-1/2} + dt a^n,    x^{n+1} = x^n + dt v^{n+1/2},
+    d^{n+1/2} = sym grad v^{n+1/2} (at x^{n+1}),   w^{n+1/2} likewise,
+    rho^{n+1} = rho^n (1 - dt tr d / 2) / (1 + dt tr d / 2),
+    sigma^{n+1} = material update (Jaumann rotation, trial deviator, EOS, yield, damage),
+    e^{n+1} = e^n + dt (sigma^n + sigma^{n+1}) : d / (2 rho^{n+1/2}) + dt (de/dt)_visc.
+
+The viscous heating rates come from the force loop at v^{n-1/2}; they are scaled (one factor
+for all particles, clipped to [0, 2]) so that the step's heating equals the viscous work at
+v^n = v^{n-1/2} + dt a^n / 2, which keeps the total energy to ~0.1 % in violent impacts (without
+it, grid-scale oscillations overstate the heating by several per cent).
+
+The first step starts from v^{-1/2} = v^0. Kinetic energy and momentum are reported at the
+velocities held (v^{n+1/2} after ``advance``); an integer-step kinetic energy is
+1/2 sum m v^{n-1/2} . v^{n+1/2}.
+
+Strain rates are evaluated at x^{n+1} (not x^{n+1/2}), the positions the next force loop uses, so
+the kernel-gradient correction of the gradient and of the forces is the same.
+
+Energy bookkeeping: ``e`` is the whole specific internal energy (elastic + plastic work +
+viscous heating), so ``kinetic_energy() + internal_energy()`` is the conserved total (apart from
+external work); ``plastic_work()`` and ``viscous_work()`` are tallies of parts of it and must not be
+added again.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from . import rates
+from .boundaries import Boundary, outer_radius, rear_mask
+from .errors import ParameterError
+from .materials import update_material
+from .neighbours import NeighbourList
+from .particles import GEOMETRIES, Particles
+
+TENSILE = ("none", "artificial_stress")
+
+SERIAL_BELOW = 20000
+"""Targets with fewer particles run their loops on one thread (a parallel region costs more than
+the work, badly so when the cores are shared); the results are identical either way."""
+
+
+
+
+def _check(name: str, value: float, lo: float, hi: float | None = None, lo_open: bool = True) -> None:
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if ok:
+        ok = value > lo if lo_open else value >= lo
+    if ok and hi is not None:
+        ok = value <= hi
+    if not ok:
+        rng = f"{'>' if lo_open else '>='} {lo:g}" + (f" and <= {hi:g}" if hi is not None else "")
+        raise ParameterError(f"{name} = {value!r} is out of range: it must be a finite number {rng}")
+
+
+def _aligned_zeros(shape: tuple[int, int], align: int = 64) -> np.ndarray:
+    """C-contiguous float64 zeros whose data start on an `align`-byte boundary."""
+    n = shape[0] * shape[1]
+    buf = np.zeros(n + align // 8)
+    off = (-buf.ctypes.data % align) // 8
+    return buf[off:off + n].reshape(shape)
+
+
+@dataclass(frozen=True)
+class SPHNumerics:
+    """Numerical parameters of the SPH target.
+
+    cfl: Courant number C in dt = C min_i h_i / (c_i + |v_i|) [-], (0, 1].
+    c_l, c_q: linear and quadratic artificial-viscosity coefficients (eq. 8) [-], >= 0.
+    eps: eps in mu_ij = h v.x / (r^2 + eps h^2) (eq. 9) [-], > 0.
+    tensile_instability: "none" or "artificial_stress" (Gray, Monaghan & Swift 2001).
+    artificial_stress_eps, artificial_stress_n: its epsilon [-] (>= 0) and exponent n [-] (>= 1).
+    skin_factor: neighbour-list skin as a fraction of the smallest pair h [-], > 0.
+    r_floor: the ring radius in the geometric factors is max(r, r_floor dx0) [-], in [0, 0.5]
+        (protects a particle that comes very close to the axis; the lattice starts at dx0 / 2).
+    gradient_correction: apply the kernel-gradient correction C_i = M_i^-T to the velocity
+        gradient and, conjugately, to the stress forces (sph.rates); False gives plain SPH.
+    """
+
+    cfl: float = 0.3
+    c_l: float = 0.5
+    c_q: float = 4.0
+    eps: float = 0.01
+    tensile_instability: str = "none"
+    artificial_stress_eps: float = 0.3
+    artificial_stress_n: float = 4.0
+    skin_factor: float = 0.25
+    r_floor: float = 0.25
+    gradient_correction: bool = True
+
+    def validate(self) -> None:
+        """Raise ParameterError naming the first parameter out of range."""
+        _check("cfl", self.cfl, 0.0, 1.0)
+        _check("c_l", self.c_l, 0.0, lo_open=False)
+        _check("c_q", self.c_q, 0.0, lo_open=False)
+        _check("eps", self.eps, 0.0)
+        if self.tensile_instability not in TENSILE:
+            raise ParameterError(f"tensile_instability = {self.tensile_instability!r} is not known: "
+                                 f"use one of {TENSILE}")
+        _check("artificial_stress_eps", self.artificial_stress_eps, 0.0, lo_open=False)
+        _check("artificial_stress_n", self.artificial_stress_n, 1.0, lo_open=False)
+        _check("skin_factor", self.skin_factor, 0.0)
+        _check("r_floor", self.r_floor, 0.0, 0.5, lo_open=False)
+        if not isinstance(self.gradient_correction, bool):
+            raise ParameterError(f"gradient_correction = {self.gradient_correction!r} is out of "
+                                 "range: it must be True or False")
+
+
+class Target:
+    """SPH target: particles of one material with numerics and boundaries (docs/design.md).
+
+    parts: Particles (mutated in place, available as ``target.state``); material: a material
+    dataclass of sph.materials (``.kind``, ``.to_array()``); numerics: SPHNumerics; boundary:
+    Boundary; geometry: "axisymmetric" or "planar"; fixed: optional (N,) bool, particles held at
+    rest (in addition to the rear row of ``rear="fixed"``).
+    """
+
+    def __init__(self, parts: Particles, material, numerics: SPHNumerics | None = None,
+                 boundary: Boundary | None = None, geometry: str = "axisymmetric",
+                 fixed: np.ndarray | None = None) -> None:
+        if geometry not in GEOMETRIES:
+            raise ParameterError(f"geometry = {geometry!r} is not known: use one of {GEOMETRIES}")
+        self.numerics = numerics if numerics is not None else SPHNumerics()
+        self.numerics.validate()
+        self.boundary = boundary if boundary is not None else Boundary()
+        self.boundary.validate(geometry)
+        if hasattr(material, "validate"):
+            material.validate()
+        self.material = material
+        self.geometry = geometry
+        self.state = parts
+        n = parts.x.shape[0]
+        if n == 0:
+            raise ParameterError("particles: N = 0 is out of range: a target needs >= 1 particle")
+        self._axisym = geometry == "axisymmetric"
+        self._mirror = self.boundary.axis == "mirror"
+        if self._mirror and np.any(parts.x[:, 0] < 0.0):
+            raise ParameterError(f"particle r = {float(parts.x[:, 0].min())} is out of range: "
+                                 "with the axis mirror every particle needs r >= 0")
+        self._wall = self.boundary.outer == "confined"
+        self.r_wall = outer_radius(parts.x, parts.dx0) if self._wall else math.inf
+        mask = np.zeros(n, bool)
+        if self.boundary.rear == "fixed":
+            mask |= rear_mask(parts.x, parts.dx0)
+        if fixed is not None:
+            fixed = np.asarray(fixed, bool)
+            if fixed.shape != (n,):
+                raise ParameterError(f"fixed shape = {fixed.shape} is out of range: it must be ({n},)")
+            mask |= fixed
+        self.fixed = mask
+        self._kind = int(material.kind)
+        self._params = np.ascontiguousarray(material.to_array(), dtype=np.float64)
+        self.nlist = NeighbourList(skin_factor=self.numerics.skin_factor)
+        # work arrays (allocated once)
+        self._area = np.empty(n)
+        self._hh = np.empty(n)
+        self._reff = np.empty(n)
+        self._pk = _aligned_zeros((n, rates.NPK))     # rows start on 64-byte cache lines
+        self._avis = np.zeros((n, 2))
+        self._cm = np.zeros((n, 5))
+        self._cm[:, 0] = 1.0
+        self._cm[:, 3] = 1.0
+        self._sig_tt = np.empty(n)
+        self._d = np.zeros((n, 4))
+        self._w = np.zeros(n)
+        self._rho_mid = np.empty(n)
+        self._dwp = np.zeros(n)
+        # state beyond Particles (checkpointed)
+        self.devis = np.zeros(n)        # viscous heating rate of the last compute_rates [W/kg]
+        self.mumax = np.zeros(n)        # largest |mu_ij| of the last compute_rates [m/s]
+        self.wp = np.zeros(n)           # cumulative plastic work per unit mass [J/kg]
+        self._viscous_work = 0.0        # cumulative viscous heating [J]
+        self.t = 0.0
+        self.n_steps = 0
+        self.timings = {"neighbours": 0.0, "rates": 0.0, "material": 0.0, "integrate": 0.0}
+        self.serial_below = SERIAL_BELOW   # one numba thread below this many particles
+        self._prepare()
+        self._kinematics()      # the gradient correction C_i of the initial positions
+        self._d[...] = 0.0
+        self._w[...] = 0.0
+
+    # ------------------------------------------------------------------ internals
+    def _prepare(self) -> None:
+        st, nm = self.state, self.numerics
+        rates.prepare_loop(st.x, st.v, st.m, st.rho, st.c, st.p, st.s, st.dx0, self._cm,
+                           self._axisym, nm.r_floor, nm.tensile_instability == "artificial_stress",
+                           nm.artificial_stress_eps, self._area, self._hh, self._reff, self._pk)
+
+    def _reach(self) -> float:
+        """Distance from a mirror beyond which no image is within 2 h_ij [m] (4 max hh)."""
+        return 4.0 * float(self._hh.max())
+
+    def _update_neighbours(self) -> None:
+        t0 = time.perf_counter()
+        self.nlist.update(self.state.x, self._hh)
+        self.timings["neighbours"] += time.perf_counter() - t0
+
+    def _kinematics(self) -> None:
+        st = self.state
+        self._update_neighbours()
+        t0 = time.perf_counter()
+        rates.gradient_loop(self._pk, self._reff, self.nlist.idx, self.nlist.cnt, self._axisym,
+                            self._mirror, self._wall, self.r_wall, self._reach(),
+                            self.numerics.gradient_correction, self._d, self._w, self._cm)
+        self.timings["rates"] += time.perf_counter() - t0
+
+    def strain_rates(self) -> tuple[np.ndarray, np.ndarray]:
+        """Strain rate d (N, 4) rr, zz, tt, rz [1/s] and spin w (N,) [1/s] of the current x and v.
+
+        (``advance`` evaluates them after the drift, at v^{n+1/2}.) Returns copies.
+        """
+        nt = self._one_thread()
+        try:
+            self._prepare()
+            self._kinematics()
+        finally:
+            if nt:
+                numba.set_num_threads(nt)
+        return self._d.copy(), self._w.copy()
+
+    # ------------------------------------------------------------------ the step
+    def stable_dt(self) -> float:
+        """CFL step [s]: cfl min_i h_i / (c_i + |v_i|), and the viscous limit (rates.dt_loop)."""
+        st, nm = self.state, self.numerics
+        return float(rates.dt_loop(st.x, st.m, st.rho, st.dx0, st.c, st.v, self.mumax,
+                                   self._axisym, nm.r_floor, nm.cfl, nm.c_l, nm.c_q))
+
+    def _one_thread(self) -> int:
+        """Switch numba to one thread for small targets; returns the count to restore (0: none)."""
+        if self.state.x.shape[0] < self.serial_below:
+            nt = numba.get_num_threads()
+            if nt > 1:
+                numba.set_num_threads(1)
+                return nt
+        return 0
+
+    def compute_rates(self) -> None:
+        """Neighbour list and pair forces at the current state; sets state.a (N, 2) [m/s^2]."""
+        nt = self._one_thread()
+        try:
+            self._compute_rates()
+        finally:
+            if nt:
+                numba.set_num_threads(nt)
+
+    def _compute_rates(self) -> None:
+        st, nm = self.state, self.numerics
+        t0 = time.perf_counter()
+        self._prepare()
+        np.subtract(st.s[:, 2], st.p, out=self._sig_tt)
+        self.timings["rates"] += time.perf_counter() - t0
+        self._update_neighbours()
+        t0 = time.perf_counter()
+        rates.force_loop(self._pk, self._sig_tt, self.nlist.idx, self.nlist.cnt, self._axisym,
+                         self._mirror, self._wall, self.r_wall, self._reach(), nm.c_l, nm.c_q,
+                         nm.eps, nm.tensile_instability == "artificial_stress",
+                         float(nm.artificial_stress_n), st.a, self.devis, self.mumax, self._avis)
+        self.timings["rates"] += time.perf_counter() - t0
+
+    def add_forces(self, f: np.ndarray) -> None:
+        """Add external ring-total forces f (N, 2) [N] (planar: per unit thickness): a += f / m."""
+        f = np.asarray(f, dtype=np.float64)
+        if f.shape != self.state.a.shape:
+            raise ValueError(f"add_forces: f must have shape {self.state.a.shape}, got {f.shape}")
+        self.state.a[...] += f / self.state.m[:, None]
+
+    def advance(self, dt: float) -> None:
+        """Integrate one step of dt [s] with the current state.a (module docstring), then the material."""
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ParameterError(f"dt = {dt!r} is out of range: it must be a finite number > 0")
+        nt = self._one_thread()
+        try:
+            self._advance(dt)
+        finally:
+            if nt:
+                numba.set_num_threads(nt)
+
+    def _advance(self, dt: float) -> None:
+        st = self.state
+        t0 = time.perf_counter()
+        vscale, vwork = rates.viscous_heating_scale(st.m, st.v, st.a, self._avis, self.devis, dt)
+        rates.kick_drift_loop(st.x, st.v, st.a, dt, self.fixed, self._mirror, self._wall,
+                              self.r_wall, st.s)
+        self._prepare()
+        self.timings["integrate"] += time.perf_counter() - t0
+        self._kinematics()
+        t0 = time.perf_counter()
+        rates.continuity_energy_pre(st.rho, st.e, st.s, st.p, self._d, self.devis, dt,
+                                    self._rho_mid, vscale)
+        self._viscous_work += dt * vscale * float(np.dot(st.m, self.devis))
+        self.timings["integrate"] += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        update_material(self._kind, self._params, dt, st.rho, st.e, self._d, self._w, st.s,
+                        st.p, st.damage, st.eps_p, st.mu_max, st.c, self._dwp)
+        self.timings["material"] += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        rates.energy_post(st.e, st.s, st.p, self._d, dt, self._rho_mid, self.wp, self._dwp)
+        self.timings["integrate"] += time.perf_counter() - t0
+        self.t += dt
+        self.n_steps += 1
+
+    def step(self, dt: float | None = None) -> float:
+        """One uncoupled step (compute_rates + advance) with dt or stable_dt(); returns dt [s]."""
+        if dt is None:
+            dt = self.stable_dt()
+        self.compute_rates()
+        self.advance(dt)
+        return dt
+
+    # ------------------------------------------------------------------ diagnostics
+    @property
+    def strain_rate(self) -> np.ndarray:
+        """(N, 4) strain rate rr, zz, tt, rz of the last advance [1/s] (a view)."""
+        return self._d
+
+    @property
+    def spin(self) -> np.ndarray:
+        """(N,) spin w_rz of the last advance [1/s] (a view)."""
+        return self._w
+
+    @property
+    def smoothing_length(self) -> np.ndarray:
+        """(N,) h_i = 2 hh_i of the current state [m] (a copy)."""
+        return 2.0 * self._hh
+
+    def kinetic_energy(self) -> float:
+        """1/2 sum m |v|^2 [J] (ring totals; planar per unit thickness)."""
+        st = self.state
+        return 0.5 * float(np.dot(st.m, np.einsum("ij,ij->i", st.v, st.v)))
+
+    def internal_energy(self) -> float:
+        """sum m e [J] (includes plastic work and viscous heating)."""
+        return float(np.dot(self.state.m, self.state.e))
+
+    def plastic_work(self) -> float:
+        """sum m * cumulative plastic work per unit mass [J] (part of internal_energy)."""
+        return float(np.dot(self.state.m, self.wp))
+
+    def viscous_work(self) -> float:
+        """Cumulative artificial-viscosity heating [J] (part of internal_energy)."""
+        return self._viscous_work
+
+    def momentum(self) -> np.ndarray:
+        """(2,) total momentum sum m v [kg m/s] (the r component is not conserved by the axis)."""
+        st = self.state
+        return st.m @ st.v
+
+    def check_finite(self) -> str | None:
+        """None if every field is finite, else a message naming the first bad particle and field."""
+        st = self.state
+        bad_i = None
+        bad = []
+        for name in ("x", "v", "a", "rho", "e", "p", "s", "c", "damage"):
+            arr = getattr(st, name)
+            ok = np.isfinite(arr)
+            if ok.ndim > 1:
+                ok = ok.all(axis=1)
+            if not ok.all():
+                i = int(np.argmin(ok))
+                if bad_i is None or i < bad_i:
+                    bad_i = i
+                    bad = [name]
+                elif i == bad_i:
+                    bad.append(name)
+        if bad_i is None:
+            return None
+        vals = {name: getattr(st, name)[bad_i] for name in bad}
+        kinds = ", ".join(f"{n}={np.array2string(np.asarray(v))}" for n, v in vals.items())
+        return (f"particle {bad_i} at (r, z) = ({st.x[bad_i, 0]:.6g}, {st.x[bad_i, 1]:.6g}) m "
+                f"has non-finite {', '.join(bad)} ({kinds}) at t = {self.t:.6g} s")
+
+    # ------------------------------------------------------------------ checkpoints
+    def get_state(self) -> dict:
+        """Everything the next step reads, as copies (exact, bit-identical continuation)."""
+        d = {f"p_{k}": np.array(v, copy=True) for k, v in self.state._asdict().items()}
+        d.update(devis=self.devis.copy(), mumax=self.mumax.copy(), wp=self.wp.copy(),
+                 avis=self._avis.copy(),
+                 cm=self._cm.copy(),
+                 viscous_work=np.array(self._viscous_work), t=np.array(self.t),
+                 n_steps=np.array(self.n_steps), fixed=self.fixed.copy())
+        nl = self.nlist
+        if nl._x_ref is not None:
+            idx = nl.idx.copy()
+            idx[np.arange(idx.shape[1])[None, :] >= nl.cnt[:, None]] = -1   # unused slots
+            d.update(nl_idx=idx, nl_cnt=nl.cnt.copy(), nl_x_ref=nl._x_ref.copy(),
+                     nl_hh_ref=nl._hh_ref.copy(), nl_skin=np.array(nl.skin),
+                     nl_capacity=np.array(nl.capacity))
+        return d
+
+    def set_state(self, d: dict) -> None:
+        """Restore a get_state() dict (arrays copied into the live state)."""
+        for k in self.state._fields:
+            src = np.asarray(d[f"p_{k}"])
+            dst = getattr(self.state, k)
+            if src.shape != dst.shape:
+                raise ValueError(f"set_state: {k} has shape {src.shape}, the target {dst.shape}")
+            dst[...] = src
+        self.devis[...] = d["devis"]
+        self._avis[...] = d["avis"]
+        self.mumax[...] = d["mumax"]
+        self.wp[...] = d["wp"]
+        self._cm[...] = d["cm"]
+        self._viscous_work = float(d["viscous_work"])
+        self.t = float(d["t"])
+        self.n_steps = int(d["n_steps"])
+        self.fixed[...] = d["fixed"]
+        nl = self.nlist
+        if "nl_idx" in d:
+            nl.idx = np.array(d["nl_idx"], dtype=np.int32, copy=True)
+            nl.cnt = np.array(d["nl_cnt"], dtype=np.int32, copy=True)
+            nl._x_ref = np.array(d["nl_x_ref"], copy=True)
+            nl._hh_ref = np.array(d["nl_hh_ref"], copy=True)
+            nl.skin = float(d["nl_skin"])
+            nl.capacity = int(d["nl_capacity"])
+        else:
+            nl._x_ref = None
+        self._prepare()

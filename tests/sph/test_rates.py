@@ -1,0 +1,122 @@
+"""The particle loops of sph.rates against exact identities: linear-field exactness of the corrected
+gradient, pairwise momentum conservation, energy conjugacy of forces and strain rates, viscous
+dissipation."""
+
+import numpy as np
+import pytest
+
+from sph import Boundary, SPHNumerics, Target
+
+from .helpers import block, paper_elastic
+
+DX = 1e-3
+
+
+def _disordered(geometry, seed=0, nr=10, nz=12, jitter=0.15):
+    """A small lattice with positions jittered by +-jitter dx (not a perfect lattice)."""
+    mat = paper_elastic()
+    parts = block(nr * DX, nz * DX, DX, mat, geometry)
+    rng = np.random.default_rng(seed)
+    parts.x[:] += jitter * DX * rng.uniform(-1, 1, parts.x.shape)
+    parts.x[:, 0] = np.abs(parts.x[:, 0])
+    if geometry == "axisymmetric":
+        # keep the ring masses consistent with rho0 at the new radii
+        parts.m[:] = mat.rho0 * 2 * np.pi * parts.x[:, 0] * DX * DX
+    return mat, parts
+
+
+def _random_state(parts, seed=1):
+    rng = np.random.default_rng(seed)
+    parts.v[:] = rng.normal(0.0, 3.0, parts.v.shape)
+    parts.s[:] = rng.normal(0.0, 2e7, parts.s.shape)
+    parts.s[:, 2] = -parts.s[:, 0] - parts.s[:, 1]         # traceless deviator
+    parts.p[:] = rng.normal(0.0, 5e7, parts.p.shape)
+
+
+@pytest.mark.parametrize("geometry", ["axisymmetric", "planar"])
+def test_corrected_gradient_is_exact_for_linear_fields(geometry):
+    """v = v0 + G x: the corrected strain rate and spin equal the exact ones wherever the
+    correction is fully applied (the bulk and next to the axis), on a disordered lattice."""
+    mat, parts = _disordered(geometry)
+    gmat = np.array([[30.0, -12.0], [7.0, -25.0]])      # [[du/dr, du/dz], [dv/dr, dv/dz]] [1/s]
+    if geometry == "axisymmetric":
+        gmat[0, 1] = 0.0                                  # u must vanish on the axis: u = a r
+        gmat[1, 0] = 0.0                                  # v even in r
+        v0 = np.array([0.0, 2.0])
+    else:
+        v0 = np.array([1.0, 2.0])
+    parts.v[:] = v0 + parts.x @ gmat.T
+    bnd = Boundary() if geometry == "axisymmetric" else Boundary(axis="free")
+    tgt = Target(parts, mat, boundary=bnd, geometry=geometry)
+    d, w = tgt.strain_rates()
+    full = tgt._cm[:, 4] == 1.0
+    assert full.sum() > 0.4 * len(full)
+    np.testing.assert_allclose(d[full, 0], gmat[0, 0], atol=1e-9)
+    np.testing.assert_allclose(d[full, 1], gmat[1, 1], atol=1e-9)
+    np.testing.assert_allclose(d[full, 3], 0.5 * (gmat[0, 1] + gmat[1, 0]), atol=1e-9)
+    np.testing.assert_allclose(w[full], 0.5 * (gmat[0, 1] - gmat[1, 0]), atol=1e-9)
+    if geometry == "axisymmetric":
+        np.testing.assert_allclose(d[:, 2], gmat[0, 0], rtol=1e-12)   # u / r for u = a r
+
+
+@pytest.mark.parametrize("geometry", ["axisymmetric", "planar"])
+def test_forces_conserve_momentum_pair_by_pair(geometry):
+    """Random stresses and velocities on a disordered lattice: sum_i m_i a_i = 0 in z (and in r
+    for planar without mirrors) to round-off, viscosity and artificial stress included."""
+    mat, parts = _disordered(geometry, seed=3)
+    _random_state(parts, seed=4)
+    bnd = Boundary() if geometry == "axisymmetric" else Boundary(axis="free")
+    tgt = Target(parts, mat, numerics=SPHNumerics(tensile_instability="artificial_stress"),
+                 boundary=bnd, geometry=geometry)
+    tgt.compute_rates()
+    f = parts.m[:, None] * tgt.state.a
+    scale = np.abs(f).sum(axis=0)
+    assert abs(f[:, 1].sum()) < 1e-13 * scale[1]
+    if geometry == "planar":
+        assert abs(f[:, 0].sum()) < 1e-13 * scale[0]
+
+
+@pytest.mark.parametrize("geometry, boundary", [
+    ("axisymmetric", Boundary()), ("axisymmetric", Boundary(outer="confined")),
+    ("planar", Boundary(axis="free")), ("planar", Boundary(outer="confined")),
+])
+def test_forces_are_conjugate_to_strain_rates(geometry, boundary):
+    """Without viscosity the stress forces do exactly the work the stress does on the strain
+    rate: sum_i m_i a_i . v_i = -sum_i V_i sigma_i : d_i (V = m / rho), for random fields,
+    mirror images and the hoop term included. This is what makes the scheme energy-consistent
+    and stable."""
+    mat, parts = _disordered(geometry, seed=5)
+    _random_state(parts, seed=6)
+    tgt = Target(parts, mat, numerics=SPHNumerics(c_l=0.0, c_q=0.0), boundary=boundary,
+                 geometry=geometry)
+    d, _ = tgt.strain_rates()          # also the gradient correction at these positions
+    tgt.compute_rates()
+    st = tgt.state
+    power = float(np.sum(st.m * np.einsum("ij,ij->i", st.a, st.v)))
+    sig = st.s.copy()
+    sig[:, :3] -= st.p[:, None]
+    work = float(np.sum(st.m / st.rho * (sig[:, 0] * d[:, 0] + sig[:, 1] * d[:, 1]
+                                         + sig[:, 2] * d[:, 2] + 2 * sig[:, 3] * d[:, 3])))
+    scale = float(np.sum(st.m * np.abs(np.einsum("ij,ij->i", st.a, st.v))))
+    assert abs(power + work) < 1e-11 * scale
+
+
+def test_viscosity_dissipates():
+    """Approaching particles: viscous heating >= 0 per particle, and the viscous forces remove
+    exactly the kinetic-energy rate that heats the particles."""
+    mat, parts = _disordered("planar", seed=7)
+    rng = np.random.default_rng(8)
+    parts.v[:] = rng.normal(0.0, 20.0, parts.v.shape)
+    tgt = Target(parts, mat, boundary=Boundary(axis="free"), geometry="planar")
+    tgt.compute_rates()
+    a_all = tgt.state.a.copy()
+    heat = tgt.devis.copy()
+    assert np.all(heat >= 0.0) and heat.max() > 0.0
+    # the same without viscosity: the difference is the viscous force
+    tgt2 = Target(parts.copy(), mat, numerics=SPHNumerics(c_l=0.0, c_q=0.0),
+                  boundary=Boundary(axis="free"), geometry="planar")
+    tgt2.compute_rates()
+    a_visc = a_all - tgt2.state.a
+    power = float(np.sum(parts.m * np.einsum("ij,ij->i", a_visc, parts.v)))
+    assert power < 0.0
+    assert power == pytest.approx(-float(np.sum(parts.m * heat)), rel=1e-10)

@@ -1,0 +1,121 @@
+"""Verification problems: the oscillating cantilever plate of Gray, Monaghan & Swift (2001).
+
+Plate L = 0.2 m, H = 0.02 m, E = 2 MPa, nu = 0.3975, rho = 1000 kg/m^3, clamped over L/4 (held
+particles x < 0), planar (plane strain). Initial transverse velocity of the first cantilever mode,
+
+    v_y(x) = V_tip [M (cos kx - cosh kx) - N (sin kx - sinh kx)] / Q,   kL = 1.875,
+    M = sin kL + sinh kL,  N = cos kL + cosh kL,  Q = 2 (cos kL sinh kL - sin kL cosh kL)
+
+(v_y(L) = V_tip; GMS write V_tip = V_f c0). Thin-plate (plane-strain Euler-Bernoulli) period
+T = 2 pi / omega, omega^2 = E H^2 k^4 / (12 rho (1 - nu^2)): 0.254 s.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from sph import Boundary, Particles, SPHNumerics, Target, lattice
+from sph.materials import ElasticParams
+
+L, H = 0.2, 0.02
+E, NU, RHO = 2e6, 0.3975, 1000.0
+KL = 1.875
+V_TIP = 0.05          # [m/s], small: linear regime (tip amplitude ~2 mm = H / 10)
+
+
+def thin_plate_period() -> float:
+    """Plane-strain Euler-Bernoulli period of the first cantilever mode [s]."""
+    k = KL / L
+    omega = math.sqrt(E * H * H * k ** 4 / (12.0 * RHO * (1.0 - NU * NU)))
+    return 2.0 * math.pi / omega
+
+
+def plate_run(dx, t_end, tensile_instability="none", every=10):
+    """Run the plate; returns (target, t, tip deflection, tip velocity, initial kinetic energy),
+    sampled every `every` steps."""
+    mat = ElasticParams(rho0=RHO, E=E, nu=NU)
+    lat = lattice.uniform(1.25 * L, H, dx, geometry="planar", origin=(-0.25 * L, -0.5 * H))
+    parts = Particles.from_lattice(lat, mat, "planar")
+    x = parts.x[:, 0]
+    k = KL / L
+    m_ = math.sin(KL) + math.sinh(KL)
+    n_ = math.cos(KL) + math.cosh(KL)
+    q_ = 2.0 * (math.cos(KL) * math.sinh(KL) - math.sin(KL) * math.cosh(KL))
+    shape = (m_ * (np.cos(k * x) - np.cosh(k * x)) - n_ * (np.sin(k * x) - np.sinh(k * x))) / q_
+    parts.v[:, 1] = np.where(x > 0.0, V_TIP * shape, 0.0)
+    tgt = Target(parts, mat, numerics=SPHNumerics(tensile_instability=tensile_instability),
+                 boundary=Boundary(axis="free"), geometry="planar", fixed=x < 0.0)
+    tip = np.argsort(-x)[: int(round(H / dx))]          # the end column
+    e0 = tgt.kinetic_energy()
+    y0 = tgt.state.x[tip, 1].mean()
+    ts, ys, vs = [0.0], [0.0], [float(tgt.state.v[tip, 1].mean())]
+    while tgt.t < t_end:
+        tgt.step()
+        if tgt.n_steps % every == 0:
+            ts.append(tgt.t)
+            ys.append(float(tgt.state.x[tip, 1].mean() - y0))
+            vs.append(float(tgt.state.v[tip, 1].mean()))
+    assert tgt.check_finite() is None
+    return tgt, np.array(ts), np.array(ys), np.array(vs), e0
+
+
+def zero_crossings(t, f):
+    """Times where f changes sign (linear interpolation)."""
+    s = np.where((f[:-1] > 0.0) != (f[1:] > 0.0))[0]
+    return t[s] + (t[s + 1] - t[s]) * f[s] / (f[s] - f[s + 1])
+
+
+def measured_period(t, y, v):
+    """Period from the tip velocity (zeros at T/4, 3T/4) and deflection (zeros at T/2, T)."""
+    tv = zero_crossings(t, v)
+    ty = zero_crossings(t[1:], y[1:])
+    return 2.0 * (tv[1] - tv[0]), 2.0 * (ty[1] - ty[0])
+
+
+def test_thin_plate_period_value():
+    assert thin_plate_period() == pytest.approx(0.254, abs=0.001)
+
+
+def test_oscillating_plate_coarse_full_period():
+    """dx = 4 mm (5 particles through H), one full period: T within 10 % of 0.254 s; the tip
+    first moves up, reaches ~V_tip/omega at T/4, and the energy is conserved to 2 %."""
+    t_ref = thin_plate_period()
+    tgt, t, y, v, e0 = plate_run(4e-3, 1.15 * t_ref)
+    tv, ty = measured_period(t, y, v)
+    assert abs(tv / t_ref - 1.0) < 0.10, tv
+    assert abs(ty / t_ref - 1.0) < 0.10, ty
+    quarter = np.argmin(np.abs(t - 0.25 * tv))
+    amplitude = V_TIP * tv / (2 * math.pi)
+    assert y[quarter] == pytest.approx(amplitude, rel=0.2)
+    total = tgt.kinetic_energy() + tgt.internal_energy()     # IE includes viscous heating
+    assert total == pytest.approx(e0, rel=0.02)
+
+
+def test_artificial_stress_effect_on_the_coarse_plate():
+    """The Gray-Monaghan-Swift artificial stress (eps 0.3, n 4) repels tensile nearest neighbours:
+    for this small-amplitude (linear) oscillation it softens the plate, lengthening the period
+    (measured 0.263 s -> 0.286 s at dx = 4 mm, 0.278 s -> 0.293 s at 2 mm). It stays stable and
+    within 15 % of the thin-plate value."""
+    t_ref = thin_plate_period()
+    _, t, y, v, _ = plate_run(4e-3, 1.25 * t_ref)
+    plain, _ = measured_period(t, y, v)
+    _, t, y, v, _ = plate_run(4e-3, 1.25 * t_ref, tensile_instability="artificial_stress")
+    with_as, _ = measured_period(t, y, v)
+    assert with_as > plain
+    assert abs(with_as / t_ref - 1.0) < 0.15, with_as
+
+
+@pytest.mark.slow
+def test_oscillating_plate_fine_full_period():
+    """dx = 2 mm (10 particles through H), 1.2 periods: T within 10 % of the thin-plate value
+    (measured 0.278 s, +9.4 %; with artificial stress 0.293 s, +15 %, tested within 20 %)."""
+    t_ref = thin_plate_period()
+    _, t, y, v, _ = plate_run(2e-3, 1.2 * t_ref)
+    tv, ty = measured_period(t, y, v)
+    assert abs(tv / t_ref - 1.0) < 0.10, tv
+    assert abs(ty / t_ref - 1.0) < 0.10, ty
+    _, t, y, v, _ = plate_run(2e-3, 1.25 * t_ref, tensile_instability="artificial_stress")
+    tv_as, _ = measured_period(t, y, v)
+    assert tv_as > tv
+    assert abs(tv_as / t_ref - 1.0) < 0.20, tv_as
