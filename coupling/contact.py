@@ -188,8 +188,8 @@ def contact_loop(px, pv, pm, prc, cand, sx, sv, seg, nrm, smass, rigid_mass,
 
 
 @njit(cache=True)
-def contact_radius(x, m, rho, axisymmetric):
-    """Contact radius of each particle: half its current spacing sqrt(A_i) [m].
+def contact_radius(x, m, rho, axisymmetric, fraction=0.5):
+    """Contact radius of each particle: ``fraction`` of its current spacing sqrt(A_i) [m].
 
     A_i = m_i / (rho_i 2 pi r_i) in axisymmetric geometry (ring mass), m_i / rho_i in planar.
     x (N, 2), m (N,), rho (N,) -> (N,).
@@ -201,7 +201,7 @@ def contact_radius(x, m, rho, axisymmetric):
             area = m[i] / (rho[i] * 2.0 * np.pi * max(x[i, 0], 1e-300))
         else:
             area = m[i] / rho[i]
-        out[i] = 0.5 * np.sqrt(area)
+        out[i] = fraction * np.sqrt(area)
     return out
 
 
@@ -214,12 +214,16 @@ class ContactParams:
     zeta: fraction of critical damping of the contact oscillator [-].
     friction: Coulomb coefficient [-] (0: frictionless).
     v_reg: slip velocity below which friction is regularised [m/s].
+    thickness: contact radius of a particle as a fraction of its current spacing [-]; 0.5 makes
+        the particle's square of material touch the surface; smaller values make the
+        effective projectile less fat at coarse spacings (see docs/results.md).
     """
 
     kappa: float = 0.2
     zeta: float = 0.5
     friction: float = 0.0
     v_reg: float = 0.1
+    thickness: float = 0.25
 
 
 class Contact:
@@ -257,7 +261,7 @@ class Contact:
         rigid_mass: total body mass for a rigid body [kg], 0 for a deformable one.
         """
         p = self.params
-        rc = contact_radius(x, m, rho, self.axisymmetric)
+        rc = contact_radius(x, m, rho, self.axisymmetric, p.thickness)
         cand = self.candidates(x, rc, surface, dt)
         fp = np.zeros_like(x)
         fs = np.zeros_like(surface.x)

@@ -56,7 +56,7 @@ def test_single_particle_force_is_normal_and_balanced(mesh):
     rho = np.array([2440.0])
     m = rho * 2 * np.pi * x[:, 0] * dx * dx
     v = np.zeros_like(x)
-    c = Contact(ContactParams(kappa=0.2, zeta=0.0))
+    c = Contact(ContactParams(kappa=0.2, zeta=0.0, thickness=0.5))
     res = c.forces(x, v, m, rho, s, dt=1e-7, rigid_mass=body.total_mass)
     rc = contact_radius(x, m, rho, True)[0]
     assert rc == pytest.approx(0.5 * dx, rel=1e-12)

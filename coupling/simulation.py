@@ -1,0 +1,505 @@
+"""The coupled penetration run: SPH target + FE projectile + contact, one time step for both.
+
+One step (../shared/style.md, docs/design.md):
+
+    dt = min(target.stable_dt(), body.stable_dt(), contact.stable_dt())
+    target.compute_rates()                        # neighbours, strain rates, stress divergence
+    contact forces from the current positions     # equal and opposite
+    target.add_forces(f_particles); body.advance(f_nodes, dt); target.advance(dt)
+
+Both sides integrate explicitly with velocities half a step behind positions, with the same dt,
+so the contact impulses cancel exactly and the axial momentum of projectile plus target is
+conserved to round-off (a fixed rear face is the only external support).
+
+:class:`Simulation` is the time loop as a generator of :class:`Frame` (``frames(every=N)``) that
+output, progress bars and rendering consume; :func:`run_scene` is ``penetrate run``: it writes the
+run directory (scene.toml, history.csv, summary.json, frames/, checkpoints, final.png);
+:func:`simulate` is the Python API for research scripts.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import signal
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+
+from .contact import Contact, ContactParams, inside_body
+
+log = logging.getLogger(__name__)
+
+#: statuses a run can end with
+STATUSES = ("stopped", "rebounded", "perforated", "end_time", "unstable", "interrupted")
+
+#: a time step below this fraction of the first step is a collapse (status ``unstable``)
+DT_COLLAPSE = 1e-3
+
+
+@dataclass
+class Frame:
+    """What the loop hands to its consumers after a step.
+
+    step: steps done; time: simulated time [s]; status: None while running, else one of
+    :data:`STATUSES`; message: why it stopped; sim: the :class:`Simulation` (read-only use: its
+    arrays are live). ``record`` is the history row (dict, SI), computed on first use.
+    """
+
+    step: int
+    time: float
+    status: str | None
+    message: str
+    sim: "Simulation"
+    _record: dict[str, float] | None = field(default=None, repr=False)
+
+    @property
+    def record(self) -> dict[str, float]:
+        if self._record is None:
+            self._record = self.sim.record()
+        return self._record
+
+
+def _set_threads(threads: int) -> int:
+    """Set numba's thread count (0 = all cores); returns the count in use."""
+    import numba
+
+    n = numba.config.NUMBA_NUM_THREADS if threads in (0, None) else int(threads)
+    n = max(1, min(n, numba.config.NUMBA_NUM_THREADS))
+    numba.set_num_threads(n)
+    return n
+
+
+class Simulation:
+    """A coupled run built from a resolved scene (``coupling.scene.Scene``).
+
+    Attributes: scene (resolved), body (``fem.Body``), target (``sph.Target``), contact
+    (:class:`Contact`), t [s], n_steps, status, message, and the run's energy and momentum
+    references.
+    """
+
+    def __init__(self, scene) -> None:
+        if not scene.is_resolved():
+            scene = scene.resolved()
+        self.scene = scene
+        self.threads = _set_threads(scene.numerics.threads)
+        self.body = self._build_body(scene)
+        self.target = self._build_target(scene)
+        n = scene.numerics
+        self.contact = Contact(ContactParams(kappa=n.contact_stiffness, friction=n.friction,
+                                             thickness=n.contact_thickness,
+                                             v_reg=max(1e-3 * scene.impact.velocity, 1e-3)))
+        self.v0 = float(scene.impact.velocity)
+        self.t = 0.0
+        self.n_steps = 0
+        self.status: str | None = None
+        self.message = ""
+        self.dt_first: float | None = None
+        self.dt_last = 0.0
+        self.max_depth = -math.inf
+        self.last_contact = None
+        self.f_contact_z = 0.0
+        self.contact_work = 0.0  # work of the contact forces on both sides [J]
+        self.e0 = self.total_energy()
+        self.p0 = self.momentum_z()
+        self.max_step_momentum_error = 0.0
+        self.wall_time = 0.0
+
+    # -- construction ---------------------------------------------------------------------------
+    @staticmethod
+    def _build_body(scene):
+        from fem import make_body
+        from meshes import mesh_projectile
+
+        p = scene.projectile
+        mesh = mesh_projectile(p.ogive_params(), size=p.mesh_size, order=p.mesh_order)
+        body = make_body(p.model, mesh, density=p.density, mass=p.mass, E=p.E, nu=p.nu,
+                         damping=p.damping)
+        body.place(z_tip=-scene.impact.standoff, velocity=float(scene.impact.velocity))
+        return body
+
+    @staticmethod
+    def _build_target(scene):
+        from sph import lattice
+        from sph.particles import Particles
+        from sph.target import Boundary, SPHNumerics, Target
+
+        t = scene.target
+        material = t.material_params()
+        if int(t.grading) <= 1:
+            lat = lattice.uniform(t.radius, t.thickness, t.dx)
+        else:
+            lat = lattice.graded(t.radius, t.thickness, t.dx, t.core_radius, t.core_depth,
+                                 levels=int(t.grading))
+        parts = Particles.from_lattice(lat, material, "axisymmetric")
+        n = scene.numerics
+        numerics = SPHNumerics(cfl=n.cfl, c_l=n.c_l, c_q=n.c_q, eps=n.eps,
+                               tensile_instability=n.tensile_instability,
+                               viscosity_switch=n.viscosity_switch)
+        return Target(parts, material, numerics=numerics,
+                      boundary=Boundary(outer=t.outer, rear=t.rear), geometry="axisymmetric")
+
+    # -- diagnostics ----------------------------------------------------------------------------
+    def momentum_z(self) -> float:
+        """Axial momentum of projectile plus target [kg m/s] (ring totals)."""
+        return float(self.body.axial_momentum() + self.target.momentum()[1])
+
+    def total_energy(self) -> float:
+        """Kinetic + internal energy of both sides plus the energy taken by the contact [J].
+
+        The target's internal energy sum(m e) includes the plastic and viscous heating; the
+        contact's share is minus the work its forces did on the relative motion (stored in the
+        penalty springs or dissipated by their damping).
+        """
+        return float(self.body.kinetic_energy() + self.body.internal_energy()
+                     + self.target.kinetic_energy() + self.target.internal_energy()
+                     - self.contact_work)
+
+    def nose(self) -> tuple[float, float]:
+        """Nose-tip depth below the struck face [m] and the projectile's axial velocity [m/s]
+        (centre-of-mass velocity, which is the rigid body's velocity)."""
+        x, _ = self.body.nose_tip()
+        _, v = self.body.centre_of_mass()
+        return float(x[1]), float(v[1])
+
+    def record(self) -> dict[str, float]:
+        """The history row at the current step (SI)."""
+        depth, vel = self.nose()
+        m = self.body.total_mass
+        ke_b, ie_b = self.body.kinetic_energy(), self.body.internal_energy()
+        ke_t, ie_t = self.target.kinetic_energy(), self.target.internal_energy()
+        e = ke_b + ie_b + ke_t + ie_t - self.contact_work
+        c = self.last_contact
+        return {
+            "time_s": self.t,
+            "step": self.n_steps,
+            "dt_s": self.dt_last,
+            "nose_depth_m": depth,
+            "velocity_m_s": vel,
+            "deceleration_m_s2": -self.f_contact_z / m,
+            "contact_force_n": -self.f_contact_z,
+            "kinetic_energy_j": ke_b + ke_t,
+            "internal_energy_j": ie_b + ie_t,
+            "projectile_kinetic_energy_j": ke_b,
+            "projectile_strain_energy_j": ie_b,
+            "target_kinetic_energy_j": ke_t,
+            "target_internal_energy_j": ie_t,
+            "plastic_work_j": self.target.plastic_work(),
+            "viscous_work_j": self.target.viscous_work(),
+            "contact_energy_j": -self.contact_work,
+            "energy_error": abs(e - self.e0) / self.e0,
+            "momentum_error": abs(self.momentum_z() - self.p0) / abs(self.p0),
+            "contact_particles": 0 if c is None else c.n_active,
+            "particles_inside": 0 if c is None else c.n_inside,
+        }
+
+    # -- the step -------------------------------------------------------------------------------
+    def stable_dt(self) -> float:
+        """The step both sides take: the smallest of the SPH, FE and contact limits [s]."""
+        return float(min(self.target.stable_dt(), self.body.stable_dt(), self.contact.stable_dt()))
+
+    def step(self) -> None:
+        """One coupled step (order: neighbours and SPH rates, contact, both sides advance)."""
+        dt = self.stable_dt()
+        if self.dt_first is None:
+            self.dt_first = dt
+        p_before = self.momentum_z()
+        self.target.compute_rates()
+        s = self.target.state
+        surface = self.body.surface()
+        rigid_mass = self.body.total_mass if self.body.model == "rigid" else 0.0
+        c = self.contact.forces(s.x, s.v, s.m, s.rho, surface, dt, rigid_mass)
+        # the work of the contact forces over the step uses each side's mean velocity
+        # (v_old + v_new) / 2, the increment of the leapfrog's kinetic energy
+        act = np.flatnonzero(np.any(c.f_particles != 0.0, axis=1))
+        vp_old = s.v[act].copy()
+        vs_old = surface.v.copy()
+        self.target.add_forces(c.f_particles)
+        self.body.advance(c.f_nodes, dt)
+        self.target.advance(dt)
+        vs_new = self.body.surface().v
+        self.contact_work += 0.5 * dt * (float(np.sum(c.f_particles[act] * (vp_old + s.v[act])))
+                                         + float(np.sum(c.f_nodes * (vs_old + vs_new))))
+        self.last_contact = c
+        self.f_contact_z = float(c.f_nodes[:, 1].sum())
+        self.t += dt
+        self.dt_last = dt
+        self.n_steps += 1
+        if self.scene.target.rear == "free":
+            err = abs(self.momentum_z() - p_before) / abs(self.p0)
+            self.max_step_momentum_error = max(self.max_step_momentum_error, err)
+
+    def check(self) -> tuple[str | None, str]:
+        """Stop criteria after a step: (status or None, message)."""
+        msg = self.target.check_finite()
+        if msg:
+            return "unstable", f"target: {msg}"
+        for name, arr in (("position", self.body.surface().x), ("velocity", self.body.surface().v)):
+            bad = ~np.isfinite(arr).all(axis=1)
+            if bad.any():
+                a = int(np.flatnonzero(bad)[0])
+                return "unstable", f"projectile: surface node {a} has a non-finite {name}"
+        t = self.scene.target
+        x = self.target.state.x
+        span = 4.0 * max(t.radius, t.thickness)
+        out = (x[:, 0] > t.radius + span) | (x[:, 1] < -span) | (x[:, 1] > t.thickness + span)
+        if out.any():
+            i = int(np.flatnonzero(out)[0])
+            return "unstable", (f"particle {i} left all bounds at (r, z) = ({x[i, 0]:.4g}, "
+                                f"{x[i, 1]:.4g}) m with velocity ({self.target.state.v[i, 0]:.4g}, "
+                                f"{self.target.state.v[i, 1]:.4g}) m/s")
+        if self.dt_first and self.dt_last < DT_COLLAPSE * self.dt_first:
+            return "unstable", (f"time step collapsed to {self.dt_last:.3g} s "
+                                f"(< {DT_COLLAPSE:g} x the first step {self.dt_first:.3g} s)")
+        depth, vel = self.nose()
+        self.max_depth = max(self.max_depth, depth)
+        tail = depth - self.scene.projectile.length
+        if tail > t.thickness:
+            return "perforated", f"the projectile left the rear face at {vel:.1f} m/s"
+        if vel <= 0.0:
+            if vel < -0.05 * self.v0 or depth < 0.0:
+                return "rebounded", f"the projectile rebounded at {vel:.1f} m/s"
+            return "stopped", f"the projectile came to rest at a depth of {self.max_depth * 1e3:.1f} mm"
+        if self.t >= self.scene.numerics.end_time:
+            return "end_time", (f"end time {self.scene.numerics.end_time * 1e3:.3g} ms reached at "
+                                f"{vel:.1f} m/s")
+        return None, ""
+
+    def frames(self, every: int = 1) -> Iterator[Frame]:
+        """Run to a stop criterion, yielding a :class:`Frame` every ``every`` steps and at the end."""
+        every = max(1, int(every))
+        while self.status is None:
+            t0 = _time.perf_counter()
+            self.step()
+            status, message = self.check()
+            self.wall_time += _time.perf_counter() - t0
+            if status is not None:
+                self.status, self.message = status, message
+            if status is not None or self.n_steps % every == 0:
+                yield Frame(self.n_steps, self.t, self.status, self.message, self)
+
+    # -- results --------------------------------------------------------------------------------
+    def summary(self) -> dict[str, Any]:
+        """The run's summary (the fields of summary.json)."""
+        depth, vel = self.nose()
+        rec = self.record()
+        s = self.scene
+        return {
+            "status": self.status,
+            "message": self.message,
+            "impact_velocity_m_s": self.v0,
+            "penetration_depth_m": max(self.max_depth, depth),
+            "final_velocity_m_s": vel,
+            "residual_velocity_m_s": vel if self.status == "perforated" else None,
+            "reference_depth_m": float(s.reference_depth()),
+            "projectile_model": self.body.model,
+            "projectile_mass_kg": float(self.body.total_mass),
+            "projectile_effective_density_kg_m3": float(self.body.effective_density),
+            "dx_m": float(s.target.dx),
+            "grading_levels": int(s.target.grading),
+            "target_radius_m": float(s.target.radius),
+            "target_thickness_m": float(s.target.thickness),
+            "n_particles": int(len(self.target.state.m)),
+            "n_steps": int(self.n_steps),
+            "time_s": float(self.t),
+            "wall_time_s": float(self.wall_time),
+            "threads": int(self.threads),
+            "particle_steps_per_s": (len(self.target.state.m) * self.n_steps / self.wall_time
+                                     if self.wall_time > 0 else None),
+            "energy_error": rec["energy_error"],
+            "momentum_error": rec["momentum_error"],
+            "max_step_momentum_error": self.max_step_momentum_error,
+            "particles_inside_projectile": int(np.count_nonzero(
+                inside_body(self.target.state.x, self.body.surface()))),
+        }
+
+    # -- checkpoints ----------------------------------------------------------------------------
+    def get_state(self) -> dict[str, Any]:
+        """Everything the next step reads (exact checkpoint)."""
+        return {
+            "target": self.target.get_state(),
+            "body": self.body.get_state(),
+            "loop": {
+                "t": np.float64(self.t), "n_steps": np.int64(self.n_steps),
+                "dt_first": np.float64(self.dt_first if self.dt_first is not None else np.nan),
+                "dt_last": np.float64(self.dt_last), "max_depth": np.float64(self.max_depth),
+                "contact_work": np.float64(self.contact_work), "f_contact_z": np.float64(self.f_contact_z),
+                "e0": np.float64(self.e0), "p0": np.float64(self.p0),
+                "max_step_momentum_error": np.float64(self.max_step_momentum_error),
+                "wall_time": np.float64(self.wall_time),
+            },
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`get_state`."""
+        self.target.set_state(state["target"])
+        self.body.set_state(state["body"])
+        loop = state["loop"]
+        self.t = float(loop["t"])
+        self.n_steps = int(loop["n_steps"])
+        dt_first = float(loop["dt_first"])
+        self.dt_first = None if math.isnan(dt_first) else dt_first
+        self.dt_last = float(loop["dt_last"])
+        self.max_depth = float(loop["max_depth"])
+        self.contact_work = float(loop["contact_work"])
+        self.f_contact_z = float(loop["f_contact_z"])
+        self.e0 = float(loop["e0"])
+        self.p0 = float(loop["p0"])
+        self.max_step_momentum_error = float(loop["max_step_momentum_error"])
+        self.wall_time = float(loop["wall_time"])
+        self.status, self.message = None, ""
+
+    # -- output fields --------------------------------------------------------------------------
+    def particle_fields(self) -> dict[str, np.ndarray]:
+        """Per-particle output fields (SI): damage, pressure, equivalent stress, density, ..."""
+        s = self.target.state
+        dev = s.s
+        j2 = 0.5 * (dev[:, 0] ** 2 + dev[:, 1] ** 2 + dev[:, 2] ** 2) + dev[:, 3] ** 2
+        return {
+            "damage": s.damage, "pressure": s.p, "equivalent_stress": np.sqrt(3.0 * j2),
+            "density": s.rho, "velocity": s.v, "plastic_strain": s.eps_p,
+            "internal_energy": s.e, "dx0": s.dx0,
+        }
+
+
+@dataclass
+class Result:
+    """What :func:`simulate` returns: the summary dict and the history as arrays (SI)."""
+
+    summary: dict[str, Any]
+    history: dict[str, np.ndarray]
+    out_dir: Path | None = None
+
+
+def _frame_steps(sim: Simulation, frames: int) -> int:
+    """Steps between VTK frames so that about ``frames`` frames span the expected run."""
+    if frames <= 0:
+        return 0
+    dt = sim.stable_dt()
+    expected = max(1, int(sim.scene.numerics.end_time / dt))
+    return max(1, expected // frames)
+
+
+def _write_frame(writer, sim: Simulation) -> None:
+    f = sim.body.fields()
+    mesh_t = sim.body.mesh.t.T if hasattr(sim.body, "mesh") else np.zeros((0, 3), dtype=int)
+    point_data = {k: v for k, v in f.items() if k not in ("x", "stress", "von_mises")
+                  and np.ndim(v) >= 1 and len(v) == len(f["x"])}
+    cell_data = {k: f[k] for k in ("stress", "von_mises") if k in f}
+    writer.write_frame(sim.n_steps, sim.t, sim.target.state.x, sim.particle_fields(),
+                       f["x"], mesh_t, point_data, cell_data)
+
+
+def run_scene(scene, out_dir: str | Path, resume: bool = False, progress: bool = True,
+              render: bool | None = None) -> dict[str, Any]:
+    """Run a scene and write its run directory (``penetrate run``). Returns the summary.
+
+    out_dir: the run directory; resume: continue the run in ``out_dir`` from its checkpoint
+    (the scene then comes from ``out_dir/scene.toml``); progress: show a progress bar;
+    render: write final.png (default: the scene's ``output.render``).
+    A run that goes unstable stops, says why in the summary, and keeps what it wrote.
+    Ctrl-C writes a checkpoint and a summary with status ``interrupted``.
+    """
+    from .errors import OutputError
+    from .output import RunWriter
+
+    writer = RunWriter(out_dir, resume=resume)
+    if resume:
+        scene = writer.read_scene()
+    if not scene.is_resolved():
+        scene = scene.resolved()
+    if resume:
+        state = writer.load_checkpoint()         # an unreadable checkpoint fails before building
+    sim = Simulation(scene)
+    if resume:
+        try:
+            sim.set_state(state)
+        except (KeyError, ValueError, IndexError) as exc:
+            raise OutputError(f"checkpoint {str(writer.checkpoint_path)!r} does not belong to "
+                              f"the scene in {str(writer.scene_path)!r}: {exc}") from exc
+        # a run that already meets a stop criterion of its (stored) scene stays as it is: no
+        # extra step; a scene.toml with a later end_time continues it
+        status, message = sim.check()
+        if status is not None:
+            sim.status, sim.message = status, message
+        log.info("resumed %s at t = %.4g s, step %d", out_dir, sim.t, sim.n_steps)
+    else:
+        writer.write_scene(scene)
+    out = scene.output
+    every_frame = _frame_steps(sim, out.frames)
+    hist_every = out.history_every
+    if not resume:
+        writer.append_history(sim.record())
+        if every_frame:
+            _write_frame(writer, sim)
+    bar = None
+    if progress:
+        try:
+            from .progress import RunProgress
+            bar = RunProgress(scene.numerics.end_time, initial_time=sim.t)
+        except Exception:  # noqa: BLE001 - a progress bar must never stop a run
+            bar = None
+    last_ckpt = _time.monotonic()
+    interrupted = False
+    try:
+        for frame in sim.frames(every=1):
+            done = frame.status is not None
+            if done or frame.step % hist_every == 0:
+                writer.append_history(frame.record)
+            if every_frame and (done or frame.step % every_frame == 0):
+                _write_frame(writer, sim)
+            if bar is not None and (done or frame.step % 20 == 0):
+                bar.update(frame.time, frame.record["nose_depth_m"], frame.record["velocity_m_s"],
+                           frame.step)
+            if out.checkpoint_every > 0 and _time.monotonic() - last_ckpt > out.checkpoint_every \
+                    and not done:
+                writer.save_checkpoint(sim.get_state(), time=sim.t)
+                last_ckpt = _time.monotonic()
+    except KeyboardInterrupt:
+        interrupted = True
+        sim.status, sim.message = "interrupted", "interrupted by the user (Ctrl-C)"
+        writer.save_checkpoint(sim.get_state(), time=sim.t)
+    finally:
+        if bar is not None:
+            bar.close()
+    summary = sim.summary()
+    writer.write_summary(summary)
+    if not interrupted and sim.status != "unstable":
+        writer.save_checkpoint(sim.get_state(), time=sim.t)
+    do_render = out.render if render is None else render
+    if do_render and every_frame:
+        from .render import render_run
+
+        png = render_run(writer.out_dir, field="damage", frame=-1,
+                         out_png=Path(writer.out_dir) / "final.png")
+        if png is None:
+            log.warning("final.png was not rendered (no working off-screen VTK backend)")
+    return summary
+
+
+def simulate(scene, out_dir: str | Path | None = None, progress: bool = False) -> Result:
+    """Run a scene from Python and return its :class:`Result` (summary and history arrays).
+
+    Without ``out_dir`` nothing is written: the history is kept in memory, one row every
+    ``scene.output.history_every`` steps.
+    """
+    if out_dir is not None:
+        summary = run_scene(scene, out_dir, progress=progress)
+        return Result(summary, read_history(Path(out_dir) / "history.csv"), Path(out_dir))
+    sim = Simulation(scene)
+    rows = [sim.record()]
+    every = sim.scene.output.history_every
+    for frame in sim.frames(every=every):
+        rows.append(frame.record)
+    history = {k: np.array([r[k] for r in rows]) for k in rows[0]}
+    return Result(sim.summary(), history, None)
+
+
+def read_history(path: str | Path) -> dict[str, np.ndarray]:
+    """history.csv as a dict of column arrays (SI)."""
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    return {name: np.atleast_1d(data[name]) for name in data.dtype.names}
