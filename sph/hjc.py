@@ -105,7 +105,8 @@ def hjc_point(prm, dt, rho, drr, dzz, dtt, drz, w, srr, szz, stt, srz, damage, e
     (with the old D in the tension cutoff), strength at (p, old D, rate), radial return, damage
     update. Inputs: prm HJC vector, dt [s], rho [kg/m^3], strain rate d (rr, zz, tt, rz) [1/s],
     spin w [1/s], deviator s [Pa], damage D, eps_p, mu_max. Returns
-    (srr, szz, stt, srz, p, damage, eps_p, mu_max, c, dwp) with c = sqrt((K_t + 4G/3)/rho) [m/s]
+    (srr, szz, stt, srz, p, damage, eps_p, mu_max, c, dwp) with c = sqrt((K_t + 4G/3)/max(rho, rho0))
+    [m/s]
     and dwp = sigma_y d_eps_p / rho [J/kg].
     """
     g = prm[I_G]
@@ -149,7 +150,12 @@ def hjc_point(prm, dt, rho, drr, dzz, dtt, drz, w, srr, szz, stt, srz, damage, e
             damage = 1.0
     eps_p += d_eps_p
     inv_rho = 1.0 / rho
-    c = math.sqrt((k_t + (4.0 / 3.0) * g) * inv_rho)
+    # Sound speed with rho floored at rho0: below rho0 the concrete is either near the tension
+    # cutoff (mu > -T/K_e, rho ~ rho0) or fractured and opened up (no pressure, no deviator), which
+    # regains its stiffness only once recompressed to rho0. sqrt(M / rho) of an opened-up ejecta
+    # particle (rho ~ rho0 / 4) would double c and halve the time step for no stiffness at all.
+    inv_rho_c = inv_rho if mu > 0.0 else prm[I_INV_RHO0]
+    c = math.sqrt((k_t + (4.0 / 3.0) * g) * inv_rho_c)
     dwp = sig_y * d_eps_p * inv_rho
     return srr, szz, stt, srz, p, damage, eps_p, mu_max, c, dwp
 

@@ -270,7 +270,7 @@ def _reference_hjc(mat, dt, rho, d, w, s, damage, mu_max):
         sv = sv * sy / seq
     ef = max(mat.D1 * max(ps + TS_, 0.0) ** mat.D2, mat.efmin)
     dmg = min(damage + (deps + dmup) / ef, 1.0) if deps + dmup > 0 else damage
-    c = math.sqrt((ku(mmax) + 4 * G / 3) / rho)
+    c = math.sqrt((ku(mmax) + 4 * G / 3) / (rho if mu > 0 else mat.rho0))   # rho floored at rho0
     return sv, p, dmg, deps, mmax, c, (sy * deps / rho if deps > 0 else 0.0)
 
 
