@@ -155,7 +155,7 @@ def prepare_loop(x, v, m, rho, c, p, s, dx0, cm, axisym, r_floor, use_as, as_eps
         pk[i, 20] = c01
         pk[i, 21] = c10
         pk[i, 22] = c11
-        pk[i, 23] = 0.0
+        pk[i, 23] = 1.0                  # viscosity switch factor, see viscosity_switch_loop
 
 
 @njit(cache=True)
@@ -235,6 +235,7 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
         ti1 = pk[i, 16]
         ti2 = pk[i, 17]
         etai = pk[i, 18]
+        fvi = pk[i, 23]                  # viscosity switch factor f_i (1 without a switch)
         ar = 0.0
         az = 0.0
         de = 0.0
@@ -259,7 +260,8 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
                                    om * (ti0 + pk[j, 15]), om * (ti1 + pk[j, 16]),
                                    om * (ti2 + pk[j, 17]), wsum, pk[j, 6] / etai,
                                    0.5 * (rhoi + pk[j, 8]), 0.5 * (ci + pk[j, 9]),
-                                   0.5 * (dxi + pk[j, 10]), c_l, c_q, eps, use_as, as_n)
+                                   0.5 * (dxi + pk[j, 10]), c_l * 0.5 * (fvi + pk[j, 23]),
+                                   c_q * 0.5 * (fvi + pk[j, 23]), eps, use_as, as_n)
             ar += fr
             az += fz
             de += dd
@@ -320,7 +322,8 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
                                            om_o * si0 + om_x * sj0, om_o * si1 - om_x * sj1,
                                            om_o * si2 - om_x * sj2, om_o * si3 + om_x * sj3,
                                            r0, r1, r2, wsum, aj_eta,
-                                           rho_ij, c_ij, dp, c_l, c_q, eps, use_as, as_n)
+                                           rho_ij, c_ij, dp, c_l * 0.5 * (fvi + pk[j, 23]),
+                                           c_q * 0.5 * (fvi + pk[j, 23]), eps, use_as, as_n)
                     ar += fr
                     az += fz
                     de += dd
@@ -576,3 +579,20 @@ def dt_loop(x, m, rho, dx0, c, v, mumax, axisym, r_floor, cfl, c_l, c_q):
         dt2 = cfl * h / vis if vis > 0.0 else math.inf
         best = min(best, dt1, dt2)
     return best
+
+
+@njit(parallel=True, cache=True)
+def viscosity_switch_loop(d, w, c, hh, pk):
+    """Balsara (1995) switch: pk[:, 23] = f_i = |div v| / (|div v| + |curl v| + 1e-4 c_i / h_i).
+
+    d (N, 4) strain rate rr, zz, tt, rz [1/s] (div v = d_rr + d_zz + d_tt); w (N,) spin w_rz
+    [1/s] (|curl v| = 2 |w_rz|); c (N,) sound speed [m/s]; hh (N,) half smoothing length [m]
+    (h_i = 2 hh_i). The pair viscosity (eqs. 8-9) is multiplied by (f_i + f_j) / 2: close to 1 in
+    compression, close to 0 in shear flow, where the Monaghan viscosity acts as a spurious shear
+    viscosity (e.g. in the material sliding along a penetrator's nose).
+    """
+    n = d.shape[0]
+    for i in prange(n):
+        div = abs(d[i, 0] + d[i, 1] + d[i, 2])
+        curl = 2.0 * abs(w[i])
+        pk[i, 23] = div / (div + curl + 1e-4 * c[i] / (2.0 * hh[i]) + 1e-300)

@@ -51,6 +51,7 @@ from .neighbours import NeighbourList
 from .particles import GEOMETRIES, Particles
 
 TENSILE = ("none", "artificial_stress")
+VISCOSITY_SWITCHES = ("none", "balsara")
 
 SERIAL_BELOW = 20000
 """Targets with fewer particles run their loops on one thread (a parallel region costs more than
@@ -90,6 +91,9 @@ class SPHNumerics:
     skin_factor: neighbour-list skin as a fraction of the smallest pair h [-], > 0.
     r_floor: the ring radius in the geometric factors is max(r, r_floor dx0) [-], in [0, 0.5]
         (protects a particle that comes very close to the axis; the lattice starts at dx0 / 2).
+    viscosity_switch: "none" (eqs. 8-9 as printed) or "balsara": the pair viscosity times
+        (f_i + f_j)/2, f = |div v| / (|div v| + |curl v| + 1e-4 c/h) (Balsara 1995), which keeps
+        it in compression and removes it in shear flow.
     gradient_correction: apply the kernel-gradient correction C_i = M_i^-T to the velocity
         gradient and, conjugately, to the stress forces (sph.rates); False gives plain SPH.
     """
@@ -104,6 +108,7 @@ class SPHNumerics:
     skin_factor: float = 0.25
     r_floor: float = 0.25
     gradient_correction: bool = True
+    viscosity_switch: str = "none"
 
     def validate(self) -> None:
         """Raise ParameterError naming the first parameter out of range."""
@@ -118,6 +123,9 @@ class SPHNumerics:
         _check("artificial_stress_n", self.artificial_stress_n, 1.0, lo_open=False)
         _check("skin_factor", self.skin_factor, 0.0)
         _check("r_floor", self.r_floor, 0.0, 0.5, lo_open=False)
+        if self.viscosity_switch not in VISCOSITY_SWITCHES:
+            raise ParameterError(f"viscosity_switch = {self.viscosity_switch!r} is not known: "
+                                 f"use one of {VISCOSITY_SWITCHES}")
         if not isinstance(self.gradient_correction, bool):
             raise ParameterError(f"gradient_correction = {self.gradient_correction!r} is out of "
                                  "range: it must be True or False")
@@ -268,6 +276,8 @@ class Target:
         self.timings["rates"] += time.perf_counter() - t0
         self._update_neighbours()
         t0 = time.perf_counter()
+        if nm.viscosity_switch == "balsara":
+            rates.viscosity_switch_loop(self._d, self._w, st.c, self._hh, self._pk)
         rates.force_loop(self._pk, self._sig_tt, self.nlist.idx, self.nlist.cnt, self._axisym,
                          self._mirror, self._wall, self.r_wall, self._reach(), nm.c_l, nm.c_q,
                          nm.eps, nm.tensile_instability == "artificial_stress",
@@ -392,7 +402,7 @@ class Target:
         d = {f"p_{k}": np.array(v, copy=True) for k, v in self.state._asdict().items()}
         d.update(devis=self.devis.copy(), mumax=self.mumax.copy(), wp=self.wp.copy(),
                  avis=self._avis.copy(),
-                 cm=self._cm.copy(),
+                 cm=self._cm.copy(), d=self._d.copy(), w=self._w.copy(),
                  viscous_work=np.array(self._viscous_work), t=np.array(self.t),
                  n_steps=np.array(self.n_steps), fixed=self.fixed.copy())
         nl = self.nlist
@@ -417,6 +427,9 @@ class Target:
         self.mumax[...] = d["mumax"]
         self.wp[...] = d["wp"]
         self._cm[...] = d["cm"]
+        if "d" in d:
+            self._d[...] = d["d"]
+            self._w[...] = d["w"]
         self._viscous_work = float(d["viscous_work"])
         self.t = float(d["t"])
         self.n_steps = int(d["n_steps"])
