@@ -84,10 +84,18 @@ def _optional_module(name: str) -> bool:
         return False
 
 
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line on stderr (exit 2), like every other
+    user error; the subcommand parsers inherit it (add_subparsers uses the parent's class)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{PROG}: error: {message} (see '{self.prog} --help')\n")
+
+
 def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
     """The argument parser. The ``mesh`` (and ``sweep``) options are added only when that
     subcommand is the one being run, so their modules are imported lazily."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Projectiles penetrating concrete: axisymmetric SPH target (HJC concrete)\n"
                     "coupled to a finite-element projectile (Song & Cai 2003).",

@@ -26,6 +26,7 @@ import math
 import os
 import shutil
 import tempfile
+import zipfile
 from pathlib import Path
 from typing import Any, Mapping
 from xml.sax.saxutils import quoteattr
@@ -203,6 +204,12 @@ class RunWriter:
         where = str(self.out_dir)
         if self.out_dir.exists() and not self.out_dir.is_dir():
             raise OutputError(f"output directory {where!r} is an existing file, not a directory")
+        if self.resume:
+            if not self.out_dir.is_dir():
+                raise OutputError(f"cannot resume {where!r}: it holds no checkpoint.npz "
+                                  "(there is no such directory)")
+            if not self.checkpoint_path.is_file():
+                raise OutputError(f"cannot resume {where!r}: it holds no checkpoint.npz")
         try:
             self.out_dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -264,6 +271,13 @@ class RunWriter:
         leave columns out (written empty) but not add new ones. Floats are written with
         ``repr`` (exact round trip).
         """
+        try:
+            self._append_history(row)
+        except OSError as exc:        # disk full, permissions: one line for the user
+            raise OutputError(f"cannot write {str(self.history_path)!r}: "
+                              f"{exc.strerror or exc}") from exc
+
+    def _append_history(self, row: Mapping[str, Any]) -> None:
         if self._columns is None:
             missing = [c for c in HISTORY_COLUMNS if c not in row]
             if missing:
@@ -328,7 +342,17 @@ class RunWriter:
             return 0
         header, body = rows[0], rows[1:]
         i_time = header.index("time_s")
-        kept = [r for r in body if r and float(r[i_time]) <= time]
+
+        def row_time(r: list[str]) -> float:
+            """The row's time, +inf for a torn row (wrong width or an unparsable time)."""
+            if len(r) != len(header):
+                return math.inf
+            try:
+                return float(r[i_time])
+            except ValueError:
+                return math.inf
+
+        kept = [r for r in body if row_time(r) <= time]
         buffer = io.StringIO()
         writer = csv.writer(buffer)
         writer.writerow(header)
@@ -382,9 +406,11 @@ class RunWriter:
         try:
             mesh.write(tmp, file_format="vtu")
             os.replace(tmp, path)
-        except BaseException:
+        except BaseException as exc:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
+            if isinstance(exc, OSError):
+                raise OutputError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from exc
             raise
         entries = [(t, f) for t, f in self._pvd[series] if f != path.name]
         entries.append((float(time), path.name))
@@ -442,7 +468,7 @@ class RunWriter:
         try:
             with np.load(self.checkpoint_path, allow_pickle=False) as data:
                 flat = {k: data[k] for k in data.files}
-        except (OSError, ValueError) as exc:
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
             raise OutputError(f"checkpoint {str(self.checkpoint_path)!r} is unreadable: "
                               f"{exc}") from exc
         time = flat.pop(_TIME_KEY, None)

@@ -269,8 +269,11 @@ class NumericsSpec:
     """``[numerics]``: time step, artificial viscosity (eqs. 8-9), contact, threads.
 
     cfl [-] (dt = cfl h / (c + |v|)); c_l, c_q, eps [-] (Monaghan-Gingold viscosity);
-    tensile_instability ``"none"|"artificial_stress"``; end_time [s] or ``"auto"``;
-    contact_stiffness [-] (penalty factor on rho0 c0^2); friction [-] (Coulomb);
+    tensile_instability ``"none"|"artificial_stress"``; viscosity_switch ``"none"|"balsara"``
+    (Balsara's factor on the viscosity, sph.target.SPHNumerics); end_time [s] or ``"auto"``;
+    contact_stiffness [-] (penalty factor kappa = (omega dt)^2 of the contact oscillator,
+    coupling/contact.py); contact_thickness [-] (a particle's contact radius as a fraction of
+    its spacing); friction [-] (Coulomb);
     threads (numba threads, 0 = all cores).
     """
 
@@ -279,8 +282,10 @@ class NumericsSpec:
     c_q: float = _key(4.0, lo=0.0, hi=50.0)
     eps: float = _key(0.01, lo=0.0, hi=1.0, lo_open=True)
     tensile_instability: str = _key("none", kind="choice", choices=("none", "artificial_stress"))
+    viscosity_switch: str = _key("none", kind="choice", choices=("none", "balsara"))
     end_time: float | str = _key(AUTO, dim="time", lo=0.0, hi=10.0, lo_open=True, auto=True)
-    contact_stiffness: float = _key(0.1, lo=0.0, hi=1e3, lo_open=True)
+    contact_stiffness: float = _key(0.2, lo=0.0, hi=1.0, lo_open=True)
+    contact_thickness: float = _key(0.25, lo=0.0, hi=1.0, lo_open=True)
     friction: float = _key(0.0, lo=0.0, hi=2.0)
     threads: int = _key(0, kind="int", lo=0, hi=1024)
 
@@ -417,7 +422,10 @@ class Scene:
             radius = max(radius, core_radius + 8.0 * t.dx * 2 ** (levels - 1))
         grading = t.grading if t.grading != AUTO else \
             _auto_levels(radius, thickness, core_radius, t.dx)
-        core_radius, core_depth = min(core_radius, radius), min(core_depth, thickness)
+        if t.core_radius == AUTO:            # explicit values are validated, never clipped
+            core_radius = min(core_radius, radius)
+        if t.core_depth == AUTO:
+            core_depth = min(core_depth, thickness)
         end_time = self.numerics.end_time
         if end_time == AUTO:
             end_time = 3.0 * depth / self.impact.velocity + 2e-4 \
@@ -430,7 +438,18 @@ class Scene:
                                      core_radius=float(core_radius), core_depth=float(core_depth),
                                      grading=int(grading)),
                       numerics=replace(self.numerics, end_time=float(end_time)))
+        for section, key in (("target", "radius"), ("target", "thickness"),
+                             ("target", "core_radius"), ("target", "core_depth"),
+                             ("numerics", "end_time")):
+            spec = getattr(out, section)
+            meta = {f.name: f.metadata for f in fields(spec)}[key]
+            try:
+                _check_range(f"{section}.{key}", getattr(spec, key), meta)
+            except SceneError as exc:
+                raise SceneError(f"{exc} (auto-sized from Forrestal's depth {depth:.3g} m: give "
+                                 f"{section}.{key} explicitly)") from None
         _validate_scene(out)
+        _check_particle_count(out.target)
         return out
 
     # -- serialisation ------------------------------------------------------------------------
@@ -669,6 +688,27 @@ def _auto_levels(radius: float, thickness: float, core_radius: float, dx: float)
 # --------------------------------------------------------------------------------------------
 # cross-field validation
 # --------------------------------------------------------------------------------------------
+
+#: The most SPH particles a scene may ask for (about 400 bytes each with the neighbour list).
+MAX_PARTICLES = 2e7
+
+
+def _check_particle_count(t: TargetSpec) -> None:
+    """Refuse a resolved target whose lattice would hold more than :data:`MAX_PARTICLES`: the
+    core at dx, the rest at the coarsest spacing dx 2^(levels-1) (an estimate within ~2x)."""
+    levels = int(t.grading)
+    if levels <= 1:
+        n = t.radius * t.thickness / t.dx**2
+    else:
+        core = t.core_radius * t.core_depth
+        n = core / t.dx**2 + max(t.radius * t.thickness - core, 0.0) \
+            / (t.dx * 2 ** (levels - 1)) ** 2
+    if n > MAX_PARTICLES:
+        raise SceneError(f"target.dx = {t.dx:g} is out of range: it must give <= "
+                         f"{MAX_PARTICLES:.0e} particles, here about {n:.2g} for a "
+                         f"{t.radius:g} m x {t.thickness:g} m target (raise target.dx, use "
+                         "target.grading or a smaller target)")
+
 
 def _validate_scene(scene: Scene) -> None:
     """Checks that involve more than one key.

@@ -24,6 +24,7 @@ The bore is a cylindrical hole on the axis, open at the rear face ``z = -length`
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -32,6 +33,11 @@ from .errors import GeometryError
 
 #: Nose shapes that :func:`meshes.mesh_projectile` can build.
 NOSE_SHAPES = ("tangent",)
+#: A blunt tip narrower than this fraction of the shank radius is refused (gmsh grades the mesh
+#: down to the meplat width: 1e-12 m gives 16x the elements, 1e-15 m fails).
+MIN_MEPLAT_FRACTION = 0.01
+#: Upper bound on the triangles of a half-section, 2 length radius / size^2.
+MAX_ELEMENTS = 2e6
 
 
 @dataclass(frozen=True)
@@ -84,6 +90,11 @@ class OgiveParams:
         if self.nose not in NOSE_SHAPES:
             raise GeometryError(
                 f"nose = {self.nose!r} is not a known nose shape: allowed are {', '.join(NOSE_SHAPES)}")
+        for name in ("length", "diameter", "crh", "meplat_radius", "bore_diameter", "bore_depth"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise GeometryError(f"{name} = {value!r} is not a number: it must be a number "
+                                    "(lengths in m, crh in diameters)")
         for name in ("length", "diameter"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
@@ -94,6 +105,10 @@ class OgiveParams:
         if not (math.isfinite(a) and 0.0 <= a < rad):
             raise GeometryError(
                 f"meplat_radius = {a!r} is out of range: it must be >= 0 and < the radius {rad:g} m")
+        if 0.0 < a < MIN_MEPLAT_FRACTION * rad:
+            raise GeometryError(
+                f"meplat_radius = {a!r} is out of range: it must be 0 (sharp tip) or >= "
+                f"{MIN_MEPLAT_FRACTION:g} x the radius = {MIN_MEPLAT_FRACTION * rad:g} m")
         for name in ("bore_diameter", "bore_depth"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
@@ -119,6 +134,11 @@ class OgiveParams:
         if size is not None:
             if not (math.isfinite(size) and size > 0.0):
                 raise GeometryError(f"size = {size!r} is out of range: the element size must be > 0 [m]")
+            smallest = math.sqrt(2.0 * self.length * rad / MAX_ELEMENTS)
+            if size < smallest:
+                raise GeometryError(
+                    f"size = {size!r} is out of range: the element size must be >= {smallest:g} m "
+                    f"(at most about {MAX_ELEMENTS:.0e} elements)")
             if size > rad:
                 raise GeometryError(
                     f"size = {size!r} is out of range: the element size must be <= the radius {rad:g} m")

@@ -458,6 +458,6 @@ def test_real_tiny_case_run_directory_skip_and_resume(ready, tmp_path):
     (case_dir / "summary.json").unlink()
     (resumed,) = sw.sweep("forrestal", [670], dxs=[0.004], out_dir=tmp_path, scheduler=ready,
                           overrides={**TINY, "numerics.end_time": t_end, "numerics.threads": 1})
-    assert resumed["status"] == "end_time" and resumed["n_steps"] == row["n_steps"] + 1
+    assert resumed["status"] == "end_time" and resumed["n_steps"] == row["n_steps"]
     steps = [int(float(r["step"])) for r in sw.read_csv(case_dir / "history.csv")]
-    assert steps == sorted(set(steps)) and steps[-1] == row["n_steps"] + 1
+    assert steps == sorted(set(steps)) and steps[-1] == row["n_steps"]
