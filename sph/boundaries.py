@@ -54,6 +54,10 @@ def outer_radius(x: np.ndarray, dx0: np.ndarray) -> float:
 
 
 def rear_mask(x: np.ndarray, dx0: np.ndarray) -> np.ndarray:
-    """Particles of the last row: z_i + dx0_i/2 within 1e-6 dx0_i of max_j (z_j + dx0_j/2). (N,) bool."""
+    """Particles of the last row: z_i + dx0_i/2 within dx0_i/4 of max_j (z_j + dx0_j/2). (N,) bool.
+
+    The tolerance is a quarter spacing because the cells at a lattice edge need not be square
+    (dx0 = sqrt(area) then differs from the row height), while the next row is a whole spacing back.
+    """
     edge = x[:, 1] + 0.5 * dx0
-    return edge >= edge.max() - 1e-6 * dx0
+    return edge >= edge.max() - 0.25 * dx0
