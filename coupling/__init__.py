@@ -7,6 +7,8 @@ User-facing pieces (this package's edges):
 - :mod:`coupling.output`: the run directory (:class:`RunWriter`).
 - :mod:`coupling.render`: off-screen pictures of the frames (in a subprocess).
 - :mod:`coupling.cli`: the ``penetrate`` command (``python -m coupling``).
+- :mod:`coupling.simulation`: the coupled run (:func:`simulate`, :func:`run_scene`,
+  :class:`Simulation`), imported on first use.
 
 Heavy modules (simulation, rendering) are not imported here.
 """
@@ -16,4 +18,15 @@ from .reference import forrestal_depth
 from .scene import Scene, builtin_scenes, load_scene, loads_scene
 
 __all__ = ["USER_ERRORS", "OutputError", "SceneError", "Scene", "builtin_scenes",
-           "forrestal_depth", "load_scene", "loads_scene"]
+           "forrestal_depth", "load_scene", "loads_scene", "simulate", "run_scene", "Simulation"]
+
+_LAZY = {"simulate", "run_scene", "Simulation"}
+
+
+def __getattr__(name: str):
+    """The simulation API, imported on first use (it pulls in numba, gmsh and scikit-fem)."""
+    if name in _LAZY:
+        from . import simulation
+
+        return getattr(simulation, name)
+    raise AttributeError(f"module 'coupling' has no attribute {name!r}")
