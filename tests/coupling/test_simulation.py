@@ -89,3 +89,29 @@ def test_run_directory_and_resume(tmp_path):
     assert resumed["penetration_depth_m"] == pytest.approx(full["penetration_depth_m"], rel=1e-9)
     hist = np.genfromtxt(tmp_path / "part" / "history.csv", delimiter=",", names=True)
     assert np.all(np.diff(hist["time_s"]) > 0)      # no duplicated rows after the resume
+
+
+def test_unstable_run_stops_says_where_and_keeps_its_files(tmp_path, monkeypatch):
+    """A NaN appearing mid-run stops it as `unstable`, naming the particle; the files stay."""
+    from sph.target import Target
+
+    original = Target.advance
+    calls = {"n": 0}
+
+    def poisoned(self, dt):
+        original(self, dt)
+        calls["n"] += 1
+        if calls["n"] == 25:
+            self.state.v[7, 1] = np.nan
+
+    monkeypatch.setattr(Target, "advance", poisoned)
+    sc = _scene(670.0, end_time=3e-5, **{"output.frames": 3})
+    s = run_scene(sc, tmp_path / "bad", progress=False, render=False)
+    assert s["status"] == "unstable"
+    assert s["n_steps"] == 25
+    assert "particle 7" in s["message"]
+    saved = json.loads((tmp_path / "bad" / "summary.json").read_text())
+    assert saved["status"] == "unstable"
+    hist = np.genfromtxt(tmp_path / "bad" / "history.csv", delimiter=",", names=True)
+    assert hist["step"][-1] == 25
+    assert (tmp_path / "bad" / "frames" / "particles.pvd").is_file()
