@@ -104,7 +104,9 @@ def test_sigkill_then_resume_gives_the_uninterrupted_answer(tiny_scene_file, tmp
     t0 = time.monotonic()
     while not ckpt.exists():
         assert cut.poll() is None, f"the run ended before its first checkpoint: {cut.stderr.read()}"
-        assert time.monotonic() - t0 < 120, "no checkpoint after 120 s"
+        # a cold numba cache compiles every kernel in both subprocesses first (minutes on a
+        # loaded 2-core machine)
+        assert time.monotonic() - t0 < 900, "no checkpoint after 900 s"
         time.sleep(0.005)
     delay = rng.uniform(0.0, 1.0)
     time.sleep(delay)
@@ -123,9 +125,9 @@ def test_sigkill_then_resume_gives_the_uninterrupted_answer(tiny_scene_file, tmp
     # resume it (the stored scene holds threads = 1; --threads may not be given with --resume)
     res = subprocess.run([sys.executable, "-m", "coupling", "run", "--resume", str(cut_dir),
                           "--no-progress"], cwd=tmp_path, env=env(tmp_path), capture_output=True,
-                         text=True, timeout=300)
+                         text=True, timeout=900)
     assert res.returncode == 0, res.stderr
-    out, err = full.communicate(timeout=300)
+    out, err = full.communicate(timeout=900)
     assert full.returncode == 0, err
     a = json.loads((full_dir / "summary.json").read_text())
     b = json.loads((cut_dir / "summary.json").read_text())
