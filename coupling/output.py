@@ -323,13 +323,7 @@ class RunWriter:
         """``history.csv`` as ``{column: float array}`` (empty cells are NaN)."""
         if self._history is not None:
             self._history.flush()
-        if not self.history_path.is_file():
-            return {}
-        with open(self.history_path, newline="", encoding="utf-8") as handle:
-            rows = list(csv.reader(handle))
-        header, body = rows[0], rows[1:]
-        return {name: np.array([float(r[i]) if r[i] != "" else math.nan for r in body])
-                for i, name in enumerate(header)}
+        return read_history(self.history_path)
 
     def truncate_history(self, time: float) -> int:
         """Drop the history rows with ``time_s > time`` (atomically); returns the rows kept."""
@@ -488,6 +482,18 @@ class RunWriter:
             return None
         with np.load(self.checkpoint_path, allow_pickle=False) as data:
             return float(data[_TIME_KEY]) if _TIME_KEY in data.files else None
+
+
+def read_history(path: str | Path) -> dict[str, np.ndarray]:
+    """A ``history.csv`` as ``{column: float array}`` (empty cells are NaN; {} if missing)."""
+    path = Path(path)
+    if not path.is_file():
+        return {}
+    with open(path, newline="", encoding="utf-8") as handle:
+        rows = list(csv.reader(handle))
+    header, body = rows[0], rows[1:]
+    return {name: np.array([float(r[i]) if r[i] != "" else math.nan for r in body])
+            for i, name in enumerate(header)}
 
 
 def read_pvd(path: str | Path) -> list[tuple[float, str]]:

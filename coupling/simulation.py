@@ -31,6 +31,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from .contact import Contact, ContactParams, inside_body
+from .output import read_history  # noqa: F401  (part of this module's API: simulate's history)
 
 log = logging.getLogger(__name__)
 
@@ -498,8 +499,3 @@ def simulate(scene, out_dir: str | Path | None = None, progress: bool = False) -
     history = {k: np.array([r[k] for r in rows]) for k in rows[0]}
     return Result(sim.summary(), history, None)
 
-
-def read_history(path: str | Path) -> dict[str, np.ndarray]:
-    """history.csv as a dict of column arrays (SI)."""
-    data = np.genfromtxt(path, delimiter=",", names=True)
-    return {name: np.atleast_1d(data[name]) for name in data.dtype.names}
