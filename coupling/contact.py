@@ -237,9 +237,20 @@ class Contact:
         self.params = params
         self.axisymmetric = axisymmetric
 
-    def stable_dt(self) -> float:
-        """The contact sets no step limit of its own (its stiffness scales with 1/dt^2) [s]."""
-        return np.inf
+    def stable_dt(self, surface, dx_min: float) -> float:
+        """The contact's step limit [s]: the projectile may cross at most half a contact radius
+        of the finest particles per step, dt <= 0.5 thickness dx_min / max |v_surface|.
+
+        Its stiffness sets no limit (it scales with 1/dt^2); this travel limit matters only
+        where the projectile outruns the SPH step, which is computed from the particles (those
+        ahead of the nose are at rest): measured, without it particle centres end a step inside
+        the nose at 2000-3000 m/s and CFL >= 0.6 (docs/stability.md). At CFL 0.3 it is inactive
+        below about 1000 m/s. surface: ``fem.Surface``; dx_min: the finest spacing [m].
+        """
+        vmax = float(np.max(np.hypot(surface.v[:, 0], surface.v[:, 1]))) if len(surface.v) else 0.0
+        if vmax <= 0.0:
+            return np.inf
+        return 0.5 * self.params.thickness * dx_min / vmax
 
     def candidates(self, x: np.ndarray, rc: np.ndarray, surface, dt: float) -> np.ndarray:
         """Indices of particles whose disc may touch the surface: inside its bounding box grown by

@@ -2,7 +2,7 @@
 
 One step (../shared/style.md, docs/design.md):
 
-    dt = min(target.stable_dt(), body.stable_dt(), contact.stable_dt())
+    dt = min(target.stable_dt(), body.stable_dt(), contact.stable_dt(surface, dx_min))
     target.compute_rates()                        # neighbours, strain rates, stress divergence
     contact forces from the current positions     # equal and opposite
     target.add_forces(f_particles); body.advance(f_nodes, dt); target.advance(dt)
@@ -95,6 +95,7 @@ class Simulation:
                                              thickness=n.contact_thickness,
                                              v_reg=max(1e-3 * scene.impact.velocity, 1e-3)))
         self.v0 = float(scene.impact.velocity)
+        self.dx_min = float(self.target.state.dx0.min())  # finest particle spacing [m]
         self.t = 0.0
         self.n_steps = 0
         self.status: str | None = None
@@ -201,7 +202,8 @@ class Simulation:
     # -- the step -------------------------------------------------------------------------------
     def stable_dt(self) -> float:
         """The step both sides take: the smallest of the SPH, FE and contact limits [s]."""
-        return float(min(self.target.stable_dt(), self.body.stable_dt(), self.contact.stable_dt()))
+        return float(min(self.target.stable_dt(), self.body.stable_dt(),
+                         self.contact.stable_dt(self.body.surface(), self.dx_min)))
 
     def step(self) -> None:
         """One coupled step (order: neighbours and SPH rates, contact, both sides advance)."""
