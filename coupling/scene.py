@@ -17,15 +17,13 @@ Sizing rules of :meth:`Scene.resolved` (``P`` = Forrestal's depth at the strikin
 
 - ``thickness = max(1.6 P + 2 l_n, 0.1 m)``: 60 % depth margin plus two nose lengths, so that the
   default run neither perforates nor feels the rear face through the spall/plug zone.
-- ``radius = max(8 d, 0.5 P, core_radius + 8 dx_coarse)``: the front-face crater of an ogive
-  shot into concrete is of order 3-5 d in radius and the crushed/cracked zone around the tunnel
-  is of the same order, so 8 d leaves at least 3 d of undisturbed target between the crater and
-  the lateral boundary; for deep shots the radius grows with ``P`` so that the boundary stays half
-  a depth away from the tunnel. Elastic waves reflected at the boundary do come back within the
-  run (0.35 m at 3831 m/s is 0.09 ms) but, beyond a few d, far below the crushing stress; what
-  must not reach the boundary is the crushed and damaged zone (``outer = "confined"`` is the
-  other bound). The last term keeps room for a band of 8 of the coarsest particles outside the
-  core.
+- ``radius = max(15 d, P, core_radius + 8 dx_coarse)``: measured (docs/results.md), a free
+  lateral boundary closer than that weakens the target: at 371 m/s and 2 mm a radius of 8 d
+  (0.103 m) gave a depth of 0.180 m against 0.132 m at 0.2 m (15.5 d); at 670 m/s and 3 mm 0.173 m
+  gave 0.298 m against 0.282 m at 0.35 m and 0.281 m at 0.7 m. The waves reflected as tension at a
+  free boundary that close damage the target around the tunnel. The last term keeps room for a
+  band of 8 of the coarsest particles outside the core; the outer region is coarse (graded), so
+  the wide target is cheap.
 - ``core_radius = 2 d`` and ``core_depth = min(1.3 P + l_n, thickness)``: the finest particles
   cover the tunnel (radius d/2) with 1.5 d to spare and the whole path with a 30 % margin.
 - ``grading = 1 + clip(floor(log2(radius / core_radius)), 0, 3)`` levels (``sph.lattice.graded``:
@@ -418,7 +416,7 @@ class Scene:
         if t.radius != AUTO:
             radius = t.radius
         else:
-            radius = max(8.0 * d, 0.5 * depth)
+            radius = max(15.0 * d, depth)
             levels = t.grading if t.grading != AUTO else \
                 _auto_levels(radius, thickness, core_radius, t.dx)
             radius = max(radius, core_radius + 8.0 * t.dx * 2 ** (levels - 1))
