@@ -239,18 +239,27 @@ class Contact:
 
     def stable_dt(self, surface, dx_min: float) -> float:
         """The contact's step limit [s]: the projectile may cross at most half a contact radius
-        of the finest particles per step, dt <= 0.5 thickness dx_min / max |v_surface|.
+        of the finest particles per step, dt <= 0.5 thickness dx_min / |v_body|, v_body the
+        mass-weighted mean surface velocity.
 
         Its stiffness sets no limit (it scales with 1/dt^2); this travel limit matters only
         where the projectile outruns the SPH step, which is computed from the particles (those
         ahead of the nose are at rest): measured, without it particle centres end a step inside
-        the nose at 2000-3000 m/s and CFL >= 0.6 (docs/stability.md). At CFL 0.3 it is inactive
+        the nose at 2000-3000 m/s and CFL >= 0.6, at 3000 m/s and 2 mm from CFL 0.4, and at
+        1126 m/s, 2 mm and CFL 0.8 (docs/stability.md). At CFL 0.3 it is inactive
         below about 1000 m/s. surface: ``fem.Surface``; dx_min: the finest spacing [m].
         """
-        vmax = float(np.max(np.hypot(surface.v[:, 0], surface.v[:, 1]))) if len(surface.v) else 0.0
-        if vmax <= 0.0:
+        # the body's mean (mass-weighted) surface velocity: an elastic body's nodes ring, and
+        # their peak speed (up to 83 km/s at 3000 m/s) would make the step jitter and the run
+        # gain energy (measured: energy error 0.35 against 7e-4)
+        m = surface.mass
+        if not len(m):
             return np.inf
-        return 0.5 * self.params.thickness * dx_min / vmax
+        v = np.sum(m[:, None] * surface.v, axis=0) / np.sum(m)
+        speed = float(np.hypot(v[0], v[1]))
+        if speed <= 0.0:
+            return np.inf
+        return 0.5 * self.params.thickness * dx_min / speed
 
     def candidates(self, x: np.ndarray, rc: np.ndarray, surface, dt: float) -> np.ndarray:
         """Indices of particles whose disc may touch the surface: inside its bounding box grown by

@@ -30,7 +30,7 @@ Sizing rules of :meth:`Scene.resolved` (``P`` = Forrestal's depth at the strikin
   level k has spacing dx 2^k, 1 level = uniform): one doubling per factor 2 in radius outside the
   core, reduced until the coarsest spacing ``dx 2^(levels-1)`` is <= min(radius, thickness) / 2
   (sph's own limit).
-- ``end_time = 3 P / v + 0.2 ms + standoff / v``: the projectile decelerates to rest, so its
+- ``end_time = 3 max(P, l_n) / v + 0.2 ms + standoff / v``: the projectile decelerates to rest, so its
   mean velocity is about v/2 (time to stop about 2 P / v); the factor 3 and 0.2 ms cover the
   slower final crawl and the rebound of the elastic projectile.
 """
@@ -428,7 +428,9 @@ class Scene:
             core_depth = min(core_depth, thickness)
         end_time = self.numerics.end_time
         if end_time == AUTO:
-            end_time = 3.0 * depth / self.impact.velocity + 2e-4 \
+            # max(depth, l_n): below Forrestal's threshold velocity his small-velocity depth
+            # is shorter than the nose, and the code's depth there is about twice his
+            end_time = 3.0 * max(depth, ln) / self.impact.velocity + 2e-4 \
                 + self.impact.standoff / self.impact.velocity
         if t.dx > self.projectile.radius / 3.0:
             log.warning("target.dx = %g m gives fewer than 3 particles across the projectile "

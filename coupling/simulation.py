@@ -109,6 +109,7 @@ class Simulation:
         self.e0 = self.total_energy()
         self.p0 = self.momentum_z()
         self.max_step_momentum_error = 0.0
+        self.max_particles_inside = 0  # most particle centres inside the body at any step
         self.wall_time = 0.0
 
     # -- construction ---------------------------------------------------------------------------
@@ -228,6 +229,7 @@ class Simulation:
         self.contact_work += 0.5 * dt * (float(np.sum(c.f_particles[act] * (vp_old + s.v[act])))
                                          + float(np.sum(c.f_nodes * (vs_old + vs_new))))
         self.last_contact = c
+        self.max_particles_inside = max(self.max_particles_inside, c.n_inside)
         self.f_contact_z = float(c.f_nodes[:, 1].sum())
         self.t += dt
         self.dt_last = dt
@@ -318,6 +320,7 @@ class Simulation:
             "max_step_momentum_error": self.max_step_momentum_error,
             "particles_inside_projectile": int(np.count_nonzero(
                 inside_body(self.target.state.x, self.body.surface()))),
+            "max_particles_inside_per_step": int(self.max_particles_inside),
         }
 
     # -- checkpoints ----------------------------------------------------------------------------
@@ -333,6 +336,7 @@ class Simulation:
                 "contact_work": np.float64(self.contact_work), "f_contact_z": np.float64(self.f_contact_z),
                 "e0": np.float64(self.e0), "p0": np.float64(self.p0),
                 "max_step_momentum_error": np.float64(self.max_step_momentum_error),
+                "max_particles_inside": np.int64(self.max_particles_inside),
                 "wall_time": np.float64(self.wall_time),
             },
         }
@@ -353,6 +357,7 @@ class Simulation:
         self.e0 = float(loop["e0"])
         self.p0 = float(loop["p0"])
         self.max_step_momentum_error = float(loop["max_step_momentum_error"])
+        self.max_particles_inside = int(loop.get("max_particles_inside", 0))
         self.wall_time = float(loop["wall_time"])
         self.status, self.message = None, ""
 

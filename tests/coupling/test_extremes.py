@@ -1,0 +1,308 @@
+"""The coupled run at its extremes (GitHub issue 6, second half): very low and very high striking
+velocity, fine spacing, the largest CFL, a target thinner than the depth.
+
+Every case runs through ``examples/stability_map.py`` (``run_case``: the Simulation loop step by
+step, recording the largest ``Simulation.last_contact.n_inside`` over all steps). The default
+forms are coarse (dx 3-4 mm), short and on small targets; the full versions (the numbers in
+docs/stability.md) are marked ``slow``. The references are Forrestal's model
+(``coupling.reference.forrestal_depth`` and its small-velocity limit) and, for the residual
+velocity, the same model's tunnel-phase velocity decay (``tunnel_velocity``), with S fc as
+printed and fitted to this code's own semi-infinite depth.
+
+Tolerances are stated at each assertion; they come from the measured spread at 4 mm (where
+the depth is 0.78 of Forrestal's, README "Known limits"), not from the values themselves.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from examples.stability_map import (ENERGY_LIMIT, HIGH_WINDOW, PERFORATION, SPACING_WINDOW,
+                                    classify, fitted_strength_scale, main, run_case, scene_for,
+                                    tunnel_velocity)
+
+pytestmark = pytest.mark.filterwarnings("ignore")
+
+#: a small uniform target for the fast forms [m]
+SMALL = {"target.thickness": 0.1, "target.radius": 0.05, "target.grading": 1}
+
+
+def _completed_cleanly(row):
+    """A run either completes with a physical status or stops as ``unstable`` with a reason."""
+    assert row["status"] in ("stopped", "rebounded", "perforated", "end_time", "unstable")
+    if row["status"] == "unstable":
+        assert row["message"], "an unstable run must say why"
+    else:
+        assert math.isfinite(row["energy_error"])
+        assert math.isfinite(row["depth_m"])
+
+
+# --------------------------------------------------------------------------------------------
+# the estimates the tests compare with (hand checks, no simulation)
+# --------------------------------------------------------------------------------------------
+
+def test_tunnel_velocity_is_forrestal_consistent():
+    """V(z) from the tunnel decay is V1 at z = 2 d and 0 at Forrestal's depth P (to 1e-6 of
+    the striking velocity); the fitted strength factor for P itself is 1."""
+    from coupling.reference import forrestal_depth
+
+    sc = scene_for({})
+    p = sc.projectile
+    rho, fc, _ = sc.target.density_and_strength()
+    for v in (300.0, 670.0, 1126.0):
+        depth = forrestal_depth(v, p.effective_mass(), p.diameter, p.crh, rho, fc)
+        assert tunnel_velocity(sc, v, depth) == pytest.approx(0.0, abs=1e-3 * v)
+        assert tunnel_velocity(sc, v, 0.999 * depth) > 0.0
+        assert fitted_strength_scale(sc, v, depth) == pytest.approx(1.0, rel=1e-6)
+        # a shallower own depth means a stronger (fitted) target and a slower exit
+        k = fitted_strength_scale(sc, v, 0.8 * depth)
+        assert k > 1.0
+        z = 0.5 * depth
+        assert tunnel_velocity(sc, v, z, k) < tunnel_velocity(sc, v, z) < v
+
+
+def test_classify():
+    """unstable > particle inside > energy error > stable."""
+    ok = {"status": "end_time", "energy_error": 0.001, "max_inside_per_step": 0, "inside_at_end": 0}
+    assert classify(ok) == "stable"
+    assert classify({**ok, "energy_error": 2 * ENERGY_LIMIT}) == "energy"
+    assert classify({**ok, "energy_error": math.nan}) == "energy"
+    assert classify({**ok, "max_inside_per_step": 1}) == "inside"
+    assert classify({**ok, "max_inside_per_step": 1, "energy_error": 1.0}) == "inside"
+    assert classify({**ok, "status": "unstable"}) == "unstable"
+
+
+# --------------------------------------------------------------------------------------------
+# very low velocity
+# --------------------------------------------------------------------------------------------
+
+def _check_low(row, lo, hi):
+    """Stops (or rebounds) near the surface; depth within [lo, hi] x Forrestal's small-velocity
+    limit ``P = Vs sqrt(8 m / (pi d S fc))``; nothing inside at any step; energy bounded."""
+    assert row["status"] in ("stopped", "rebounded"), row["message"]
+    assert row["max_inside_per_step"] == 0
+    ratio = row["depth_m"] / row["reference_depth_m"]
+    assert lo <= ratio <= hi, ratio
+    assert row["energy_error"] < ENERGY_LIMIT
+    assert abs(row["final_velocity_m_s"]) < 0.05 * row["velocity_m_s"]
+
+
+def test_low_velocity_100_fast():
+    """100 m/s, 4 mm, auto-sized target, full shot (stops at ~0.65 ms, ~3 s). At 4 mm the depth
+    is above Forrestal's small-velocity limit (measured 2.0x; 1.6x at 2 mm): the band
+    [1, 3] fails on a blow-up, on a projectile that does not stop, or on a depth off by a
+    factor 3."""
+    row = run_case({"impact.velocity": 100.0, "target.dx": 0.004})
+    _check_low(row, 1.0, 3.0)
+
+
+@pytest.mark.slow
+def test_low_velocity_full():
+    """50 and 100 m/s at 4 mm and 2 mm (docs/stability.md): stops, band [1, 3] of the
+    small-velocity limit, and the depth falls towards the limit as dx shrinks. 50 m/s needs
+    end_time 3 ms: the auto end time (0.84 ms) ends it at 1.6 m/s, just before it stops."""
+    rows = {}
+    for v in (50.0, 100.0):
+        for dx in (0.004, 0.002):
+            rows[v, dx] = run_case({"impact.velocity": v, "target.dx": dx,
+                                    "numerics.end_time": 3e-3})
+            _check_low(rows[v, dx], 1.0, 3.0)
+        assert rows[v, 0.002]["depth_m"] < rows[v, 0.004]["depth_m"]
+
+
+# --------------------------------------------------------------------------------------------
+# very high velocity
+# --------------------------------------------------------------------------------------------
+
+def _check_high(row):
+    _completed_cleanly(row)
+    assert row["max_inside_per_step"] == 0          # no particle centre inside at any step
+    assert row["inside_at_end"] == 0
+    if row["status"] != "unstable":
+        assert row["status"] == "end_time"          # 3000 m/s does not stop in 50 us
+        assert row["energy_error"] < ENERGY_LIMIT
+        assert 0.5 * row["velocity_m_s"] * row["time_s"] < row["depth_m"] \
+            < row["velocity_m_s"] * row["time_s"] + 1e-3
+
+
+FAST_HIGH = {**HIGH_WINDOW, "numerics.end_time": 1.5e-5, "target.thickness": 0.1,
+             "target.radius": 0.04, "impact.velocity": 3000.0}
+
+
+@pytest.mark.parametrize("model, mesh_size", [("rigid", 0.002), ("elastic", 0.001)])
+def test_high_velocity_3000_fast(model, mesh_size):
+    """3000 m/s, 4 mm, 15 us: rigid (2 mm mesh) and elastic (1 mm mesh)."""
+    row = run_case({**FAST_HIGH, "projectile.model": model, "projectile.mesh_size": mesh_size})
+    _check_high(row)
+
+
+@pytest.mark.xfail(strict=True, reason="known limit (docs/stability.md): an elastic projectile "
+                   "with a 2 mm mesh at 3000 m/s lets one axis particle into the nose tip for "
+                   "a step now and then (0 with a 1 mm mesh or contact_stiffness 0.4)")
+def test_high_velocity_3000_elastic_coarse_mesh_fast():
+    row = run_case({**FAST_HIGH, "projectile.model": "elastic", "projectile.mesh_size": 0.002})
+    _check_high(row)
+
+
+def test_high_velocity_cfl_04_no_particle_inside_fast():
+    """3000 m/s, dx 3 mm, CFL 0.4, 15 us: clean (the largest CFL that is at 3-4 mm)."""
+    row = run_case({**FAST_HIGH, "target.dx": 0.003, "numerics.cfl": 0.4})
+    _check_high(row)
+
+
+def test_high_velocity_cfl_08_no_particle_inside_fast():
+    """3000 m/s, dx 3 mm, CFL 0.8 (the guarded maximum), 15 us: 0 inside. Before the contact
+    travel limit (commit e2f6535) this case had 3 particle centres inside at one step."""
+    row = run_case({**FAST_HIGH, "target.dx": 0.003, "numerics.cfl": 0.8})
+    _check_high(row)
+
+
+def test_high_velocity_3000_elastic_energy_fast():
+    """3000 m/s, elastic, 1 mm mesh, 40 us: energy error < 3 % (measured 0.1 % with the
+    contact travel limit on the body's mean speed; 10-14 % from 37 us when it used the ringing
+    nodes' peak speed)."""
+    row = run_case({**HIGH_WINDOW, "numerics.end_time": 4e-5, "impact.velocity": 3000.0,
+                    "projectile.model": "elastic", "projectile.mesh_size": 0.001})
+    _check_high(row)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("velocity, model, mesh_size", [
+    (2000.0, "rigid", 0.002), (2000.0, "elastic", 0.001), (3000.0, "rigid", 0.002),
+    (3000.0, "elastic", 0.001)])
+def test_high_velocity_full(velocity, model, mesh_size):
+    """2000 and 3000 m/s, 4 mm, 50 us, rigid and elastic (docs/stability.md)."""
+    row = run_case({**HIGH_WINDOW, "impact.velocity": velocity, "projectile.model": model,
+                    "projectile.mesh_size": mesh_size})
+    _check_high(row)
+
+
+@pytest.mark.slow
+def test_high_velocity_2000_elastic_coarse_mesh():
+    """2000 m/s, elastic, 2 mm mesh: no particle inside (the limit above starts above 2000)."""
+    row = run_case({**HIGH_WINDOW, "impact.velocity": 2000.0, "projectile.model": "elastic"})
+    _check_high(row)
+
+
+# --------------------------------------------------------------------------------------------
+# spacing: convergence of the early deceleration
+# --------------------------------------------------------------------------------------------
+
+def _spacing_rows(dxs, end_time, at_time):
+    return [run_case({**SPACING_WINDOW, "numerics.end_time": end_time, "impact.velocity": 670.0,
+                      "target.dx": dx}, at_time=at_time) for dx in dxs]
+
+
+def _check_spacing(rows, tol_velocity):
+    """Every run clean; the velocity loss at ``at_time`` shrinks its change from one spacing
+    to the next (convergence), and consecutive spacings agree to ``tol_velocity`` of v0."""
+    for r in rows:
+        assert r["status"] == "end_time", r["message"]
+        assert r["max_inside_per_step"] == 0
+        assert r["energy_error"] < ENERGY_LIMIT
+    loss = [670.0 - r["velocity_at_m_s"] for r in rows]
+    assert all(x > 0.0 for x in loss)
+    # measured: the loss falls monotonically as dx shrinks (the 4 mm contact radius is fatter)
+    assert all(b < a for a, b in zip(loss, loss[1:])), loss
+    steps = [abs(b - a) for a, b in zip(loss, loss[1:])]
+    for s in steps:
+        assert s < tol_velocity * 670.0, (loss, steps)
+
+
+def test_spacing_early_deceleration_fast():
+    """4, 3, 2 mm, the first 20 us: the velocity at 20 us agrees to 1 % of v0."""
+    rows = _spacing_rows((0.004, 0.003, 0.002), 2e-5, 2e-5)
+    _check_spacing(rows, 0.01)
+
+
+@pytest.mark.slow
+def test_spacing_early_deceleration_full():
+    """4 mm to 0.5 mm, 40 us window, velocity at 30 us (docs/stability.md)."""
+    rows = _spacing_rows((0.004, 0.003, 0.002, 0.001, 0.0005), 4e-5, 3e-5)
+    _check_spacing(rows, 0.01)
+    loss = [670.0 - r["velocity_at_m_s"] for r in rows]
+    # converging: halving dx from 1 to 0.5 mm changes the loss less than from 2 to 1 mm
+    assert abs(loss[4] - loss[3]) < abs(loss[3] - loss[2]), loss
+
+
+# --------------------------------------------------------------------------------------------
+# CFL
+# --------------------------------------------------------------------------------------------
+
+def _check_cfl(rows, tol_depth):
+    ref = rows[0]
+    for r in rows:
+        _completed_cleanly(r)
+        assert r["status"] != "unstable", r["message"]
+        assert r["max_inside_per_step"] == 0
+        assert r["energy_error"] < ENERGY_LIMIT
+        assert r["depth_m"] == pytest.approx(ref["depth_m"], rel=tol_depth)
+
+
+def test_cfl_range_fast():
+    """CFL 0.1, 0.3 and the guarded maximum 0.8 over 100 us at 670 m/s, 4 mm, small target:
+    clean, and the depths agree to 2 %."""
+    rows = [run_case({**SMALL, "impact.velocity": 670.0, "target.dx": 0.004,
+                      "numerics.end_time": 1e-4, "numerics.cfl": c}) for c in (0.1, 0.3, 0.8)]
+    _check_cfl(rows, 0.02)
+
+
+@pytest.mark.slow
+def test_cfl_range_full():
+    """Full 670 m/s shots at 4 mm, CFL 0.1 ... 0.8 (docs/stability.md)."""
+    rows = [run_case({"impact.velocity": 670.0, "target.dx": 0.004, "numerics.cfl": c})
+            for c in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)]
+    _check_cfl(rows, 0.05)
+
+
+# --------------------------------------------------------------------------------------------
+# perforation
+# --------------------------------------------------------------------------------------------
+
+def _check_perforation(row, sc, semi_depth):
+    assert row["status"] == "perforated", row["message"]
+    v0 = row["velocity_m_s"]
+    vr = row["residual_velocity_m_s"]
+    assert 0.0 < vr < v0
+    h = sc.target.thickness
+    est = tunnel_velocity(sc, v0, h, fitted_strength_scale(sc, v0, semi_depth))
+    # the estimate keeps the semi-infinite resistance to the rear face (no rear cone):
+    # a lower bound within 25 % of v0
+    assert est - 0.05 * v0 <= vr <= min(v0, est + 0.25 * v0), (vr, est)
+
+
+def test_perforation_thin_slab_fast():
+    """670 m/s through a 40 mm slab at 4 mm: perforated, residual velocity against the
+    fitted tunnel-decay estimate."""
+    values = {**PERFORATION, "target.thickness": 0.04, "target.radius": 0.05}
+    row = run_case(values)
+    # 0.271 m: this code's semi-infinite depth at 4 mm, CFL 0.3 (docs/stability.md, CFL table;
+    # recomputed in test_perforation_full)
+    _check_perforation(row, scene_for(values), 0.271)
+
+
+@pytest.mark.slow
+def test_perforation_full(tmp_path):
+    """The 0.1 m slab with frames (docs/stability.md), its semi-infinite twin, the render."""
+    from coupling.render import render_run
+
+    row = run_case({**PERFORATION, "output.frames": 10}, out_dir=tmp_path / "run")
+    semi = run_case({"impact.velocity": 670.0, "target.dx": 0.004})
+    _check_perforation(row, scene_for(PERFORATION), semi["depth_m"])
+    png = render_run(tmp_path / "run", field="damage", frame=-1, out_png=tmp_path / "exit.png")
+    if png is not None:
+        assert png.stat().st_size > 1000
+
+
+# --------------------------------------------------------------------------------------------
+# the stability-map script
+# --------------------------------------------------------------------------------------------
+
+def test_stability_map_smoke(capsys):
+    """``examples/stability_map.py --smoke`` runs, prints its table and classifies both cases."""
+    assert main(["--smoke"]) == 0
+    out = capsys.readouterr().out
+    assert "| 670 | 4 | 0.3 |" in out and "| 670 | 4 | 0.8 |" in out
+    assert out.count("stable") >= 2
