@@ -1,0 +1,209 @@
+"""Speed against accuracy: the 670 m/s shot at several particle spacings.
+
+Question
+    How does the final depth of the paper's 670 m/s shot (rigid projectile, the product's default
+    numerics) change with the finest particle spacing dx, on the graded lattice (the default,
+    ``target.grading = "auto"``) and on the uniform one (``target.grading = 1``: the whole
+    0.173 m x 0.596 m section at dx), and what does each spacing cost? Per run: particles, steps,
+    wall time, depth, the change against the finest run and the error against Forrestal's depth.
+    The figure is |error| against wall time (the Pareto front of the runs).
+
+Command
+    ``.venv/bin/python examples/convergence.py [--workers 2]``
+    (``--smoke``: 4 and 5 mm, 50 us, a few seconds, in a temporary directory).
+
+    The 2 mm graded run is the 670 m/s case of ``examples/paper_sweep.py``
+    (``runs/issue5/paper_dx2/``, which also writes frames; frame output is a small part of its
+    wall time); the other spacings are sweeps into ``runs/issue5/conv_graded/`` and
+    ``runs/issue5/conv_uniform/``, one numba thread per case. Finished cases are skipped.
+
+Cost measured: see docs/results.md.
+
+Output files
+    ``docs/figures/pareto_670.png`` and the table (Markdown) on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from examples.common import RUNS, SMOKE, machine_note
+from examples.paper_sweep import depth_table
+
+#: Graded spacings of the study [m] (2 mm comes from the paper sweep).
+GRADED_DX = (0.004, 0.003, 0.0015)
+#: Uniform spacings [m] (finer ones cost too much on two cores: 2 mm is ~26k particles).
+UNIFORM_DX = (0.004, 0.003)
+OVERRIDES = {"output.frames": 0, "output.render": False, "numerics.threads": 1}
+FIGURES = Path(__file__).resolve().parent.parent / "docs" / "figures"
+
+
+def run(graded: Sequence[float] = GRADED_DX, uniform: Sequence[float] = UNIFORM_DX,
+        root: Path = RUNS, workers: int = 2, overrides: dict[str, Any] | None = None) -> None:
+    """Run (or pick up) the 670 m/s cases: graded into ``root/conv_graded``, uniform into
+    ``root/conv_uniform``."""
+    from coupling.sweep import sweep
+
+    extra = {**OVERRIDES, **(overrides or {})}
+    if graded:
+        sweep("forrestal", [670.0], dxs=list(graded), models=["rigid"],
+              out_dir=Path(root) / "conv_graded", workers=workers, overrides=extra)
+    if uniform:
+        sweep("forrestal", [670.0], dxs=list(uniform), models=["rigid"],
+              out_dir=Path(root) / "conv_uniform", workers=workers,
+              overrides={**extra, "target.grading": 1})
+
+
+def table(dirs: dict[str, Sequence[Path]], velocity: float = 670.0) -> list[dict[str, Any]]:
+    """Rows for the runs at ``velocity`` in ``{lattice label: [sweep dirs]}``, finest graded
+    first; each row of :func:`examples.paper_sweep.depth_table` plus ``lattice`` and ``change``
+    (depth / depth of the finest graded run - 1)."""
+    rows = []
+    for lattice, paths in dirs.items():
+        for d in paths:
+            for r in depth_table(d):
+                if abs(r["velocity"] - velocity) < 1e-6:
+                    rows.append({**r, "lattice": lattice})
+    order = {name: k for k, name in enumerate(dirs)}
+    rows.sort(key=lambda r: (order[r["lattice"]], r["dx"]))
+    graded = [r for r in rows if r["lattice"] == "graded"]
+    finest = graded[0]["depth"] if graded else float("nan")
+    for r in rows:
+        r["change"] = r["depth"] / finest - 1.0
+    return rows
+
+
+def markdown(rows: Sequence[dict[str, Any]]) -> str:
+    out = ["| lattice | dx [mm] | particles | steps | wall [s] | depth [mm] | change vs finest | "
+           "error vs Forrestal |", "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for r in rows:
+        out.append(f"| {r['lattice']} | {r['dx'] * 1e3:g} | {r['particles']} | {r['steps']} | "
+                   f"{r['wall']:.0f} | {r['depth'] * 1e3:.1f} | {100 * r['change']:+.1f} % | "
+                   f"{100 * r['error']:+.1f} % |")
+    return "\n".join(out)
+
+
+def richardson(h: Sequence[float], d: Sequence[float]) -> tuple[float, float]:
+    """Order ``p`` and limit ``D0`` of ``D(h) = D0 - C h^p`` through three (spacing, depth) points
+    (any order; h [m], d [m]): p solves ``(D_m - D_c)/(D_f - D_m) = (h_c^p - h_m^p)/(h_m^p - h_f^p)``
+    by bisection on [0.1, 6]; returns ``(p, D0)``. Raises ValueError when the three depths are
+    not monotonic in h (no such p)."""
+    (hf, df), (hm, dm), (hc, dc) = sorted(zip(h, d))
+    ratio = (dm - dc) / (df - dm) if df != dm else float("inf")
+
+    def g(p: float) -> float:
+        return (hc**p - hm**p) / (hm**p - hf**p) - ratio
+
+    lo, hi = 0.1, 6.0
+    if not (ratio > 0 and g(lo) * g(hi) < 0):
+        raise ValueError(f"depths {d} are not monotonic in the spacing: no convergence order")
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if g(lo) * g(mid) > 0 else (lo, mid)
+    p = 0.5 * (lo + hi)
+    return p, df + (df - dm) * hf**p / (hm**p - hf**p)
+
+
+def pareto(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The runs no other run beats in both wall time and |error| (sorted by wall time)."""
+    front = [r for r in rows if not any(o["wall"] <= r["wall"] and abs(o["error"]) < abs(r["error"])
+                                        or o["wall"] < r["wall"] and abs(o["error"]) <= abs(r["error"])
+                                        for o in rows)]
+    return sorted(front, key=lambda r: r["wall"])
+
+
+def plot(rows: Sequence[dict[str, Any]], png: Path) -> Path:
+    """|error against Forrestal| [%] against wall time [s] (log), labelled by dx; the front."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    lattices = list(dict.fromkeys(r["lattice"] for r in rows))
+    for lattice, marker in zip(lattices, "osD^"):
+        sel = [r for r in rows if r["lattice"] == lattice]
+        ax.plot([r["wall"] for r in sel], [100 * abs(r["error"]) for r in sel], marker,
+                ms=8, label=lattice if "lattice" in lattice or "target" in lattice
+                else f"{lattice} lattice")
+        for r in sel:
+            ax.annotate(f"{r['dx'] * 1e3:g} mm", (r["wall"], 100 * abs(r["error"])),
+                        textcoords="offset points", xytext=(6, 4))
+    front = pareto(rows)
+    ax.plot([r["wall"] for r in front], [100 * abs(r["error"]) for r in front], "k--", lw=1,
+            label="Pareto front")
+    ax.axhline(15.0, color="r", lw=0.8, ls=":", label="15 % acceptance")
+    ax.axhline(10.0, color="g", lw=0.8, ls=":", label="10 % goal")
+    ax.set_xscale("log")
+    from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
+    ax.xaxis.set_major_locator(FixedLocator([10, 30, 100, 300, 1000, 3000]))
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel("wall time, one thread [s]")
+    ax.set_ylabel("|depth error against Forrestal| [%]")
+    ax.set_title("670 m/s, rigid projectile: accuracy against cost (auto target: radius 13 d)")
+    ax.set_ylim(bottom=0.0)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    fig.tight_layout()
+    png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    return png
+
+
+def main(argv: list[str] | None = None) -> int:
+    from examples.paper_sweep import sweep_dir
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--figures", type=Path, default=FIGURES)
+    parser.add_argument("--plot-only", action="store_true",
+                        help="do not run anything: tables and figures from the finished cases")
+    parser.add_argument("--smoke", action="store_true")
+    args = parser.parse_args(argv)
+    t0, note0 = time.perf_counter(), machine_note()
+    if args.smoke:
+        root = Path(tempfile.mkdtemp(prefix="conv_smoke_"))
+        run((0.004, 0.005), (0.005,), root=root, workers=1, overrides=SMOKE)
+        dirs = {"graded": [root / "conv_graded"], "uniform": [root / "conv_uniform"]}
+        figures = root / "figures"
+    else:
+        if not args.plot_only:
+            run(workers=args.workers)
+        dirs = {"graded": [RUNS / "conv_graded", sweep_dir(0.002)],
+                "uniform": [RUNS / "conv_uniform"],
+                # examples/target_size.py: the graded lattice in a size-converged target
+                "graded, radius 27 d": [RUNS / "size_big670", RUNS / "size_wide15"]}
+        figures = args.figures
+    rows = table(dirs)
+    print(markdown(rows))
+    graded = [r for r in rows if r["lattice"] == "graded"]
+    if len(graded) >= 2:
+        a, b = graded[0], graded[1]
+        print(f"change between the two finest graded spacings ({b['dx'] * 1e3:g} -> "
+              f"{a['dx'] * 1e3:g} mm): {100 * (a['depth'] / b['depth'] - 1):+.1f} %")
+    if len(graded) >= 3:
+        three = graded[:3]
+        try:
+            p, d0 = richardson([r["dx"] for r in three], [r["depth"] for r in three])
+            spacings = ", ".join(f"{r['dx'] * 1e3:g}" for r in three)
+            print(f"Richardson through {spacings} mm: order "
+                  f"{p:.2f}, limit {d0 * 1e3:.1f} mm ({100 * (d0 / three[0]['reference'] - 1):+.1f} % "
+                  "against Forrestal)")
+        except ValueError as exc:
+            print(f"no Richardson estimate: {exc}")
+    print(plot(rows, figures / "pareto_670.png"))
+    print(f"{time.perf_counter() - t0:.1f} s; {note0} at the start, {machine_note()} at the end")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,130 @@
+"""The other numerical knobs at 4 mm: what each does to the 670 m/s depth and to the cost.
+
+Question
+    With the spacing fixed at the cheap 4 mm (graded), how much do the CFL number (0.2 / 0.3 /
+    0.5), the viscosity switch (``"none"``: eqs. 8-9 as printed, against the default
+    ``"balsara"``), the contact thickness (0.1 / 0.25 / 0.5 of the particle spacing) and the
+    projectile model (rigid against elastic, ``projectile.mesh_size = 2 mm``) change the final
+    depth and the wall time of the 670 m/s shot? The base case is the product's defaults
+    (cfl 0.3, balsara, contact thickness 0.25, rigid).
+
+Command
+    ``.venv/bin/python examples/knobs.py [--workers 2]``
+    (``--smoke``: two knobs at 4 mm, 50 us, in a temporary directory).
+
+    One sweep per knob value into ``runs/issue5/knob_<name>/``; the base case is the 4 mm run
+    of ``examples/convergence.py`` (``runs/issue5/conv_graded/``) and the rigid/elastic pair is
+    ``runs/issue5/rve_dx4/`` of ``examples/rigid_vs_elastic.py``. Finished cases are skipped.
+
+Cost measured: see docs/results.md.
+
+Output files
+    the table (Markdown) on stdout (docs/results.md quotes it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from examples.common import RUNS, SMOKE, machine_note
+from examples.paper_sweep import depth_table
+
+#: knob directory name -> (knob, value shown, scene overrides)
+KNOBS: dict[str, tuple[str, str, dict[str, Any]]] = {
+    "knob_cfl0.2": ("CFL", "0.2", {"numerics.cfl": 0.2}),
+    "knob_cfl0.5": ("CFL", "0.5", {"numerics.cfl": 0.5}),
+    "knob_visc_none": ("viscosity switch", "none", {"numerics.viscosity_switch": "none"}),
+    "knob_ct0.1": ("contact thickness", "0.1", {"numerics.contact_thickness": 0.1}),
+    "knob_ct0.5": ("contact thickness", "0.5", {"numerics.contact_thickness": 0.5}),
+}
+DX = 0.004
+OVERRIDES = {"output.frames": 0, "output.render": False, "numerics.threads": 1}
+
+
+def run(knobs: dict[str, tuple[str, str, dict[str, Any]]] = KNOBS, root: Path = RUNS,
+        workers: int = 2, overrides: dict[str, Any] | None = None) -> None:
+    """One 670 m/s, 4 mm case per knob value, into ``root/<knob dir>/``."""
+    from coupling.sweep import sweep
+
+    for name, (_, _, extra) in knobs.items():
+        sweep("forrestal", [670.0], dxs=[DX], models=["rigid"], out_dir=Path(root) / name,
+              workers=workers, overrides={**OVERRIDES, **(overrides or {}), **extra})
+
+
+def table(base_dir: Path, knobs: dict[str, tuple[str, str, dict[str, Any]]] = KNOBS,
+          root: Path = RUNS, extra_rows: dict[str, tuple[str, str, Path, str]] | None = None
+          ) -> list[dict[str, Any]]:
+    """Rows: knob, value, depth [m], error against Forrestal, steps, wall [s], and the ratios
+    of depth and wall time to the base case (the 670 m/s run at :data:`DX` in ``base_dir``).
+    ``extra_rows``: ``{key: (knob, value, sweep dir, case name)}`` for runs of other studies."""
+    def pick(d: Path, case: str | None = None) -> dict[str, Any] | None:
+        rows = [r for r in depth_table(d) if abs(r["dx"] - DX) < 1e-9
+                and abs(r["velocity"] - 670.0) < 1e-6 and (case is None or r["case"] == case)]
+        return rows[0] if rows else None
+
+    base = pick(base_dir)
+    if base is None:
+        return []
+    out = [{"knob": "base (defaults)", "value": "cfl 0.3, balsara, 0.25, rigid", **base}]
+    for name, (knob, value, _) in knobs.items():
+        r = pick(Path(root) / name)
+        if r is not None:
+            out.append({"knob": knob, "value": value, **r})
+    for knob, value, d, case in (extra_rows or {}).values():
+        r = pick(d, case)
+        if r is not None:
+            out.append({"knob": knob, "value": value, **r})
+    for r in out:
+        r["depth_ratio"] = r["depth"] / base["depth"]
+        r["wall_ratio"] = r["wall"] / base["wall"]
+    return out
+
+
+def markdown(rows) -> str:
+    out = ["| knob | value | depth [mm] | error vs Forrestal | depth / base | steps | wall [s] | "
+           "wall / base |", "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for r in rows:
+        out.append(f"| {r['knob']} | {r['value']} | {r['depth'] * 1e3:.1f} | "
+                   f"{100 * r['error']:+.1f} % | {r['depth_ratio']:.3f} | {r['steps']} | "
+                   f"{r['wall']:.1f} | {r['wall_ratio']:.2f} |")
+    return "\n".join(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--plot-only", action="store_true",
+                        help="do not run anything: tables and figures from the finished cases")
+    parser.add_argument("--smoke", action="store_true")
+    args = parser.parse_args(argv)
+    t0, note0 = time.perf_counter(), machine_note()
+    if args.smoke:
+        root = Path(tempfile.mkdtemp(prefix="knobs_smoke_"))
+        knobs = {k: KNOBS[k] for k in ("knob_cfl0.5", "knob_ct0.5")}
+        run({"base": ("", "", {}), **knobs}, root=root, workers=1, overrides=SMOKE)
+        rows = table(root / "base", knobs, root=root)
+    else:
+        from examples.convergence import run as run_convergence
+
+        if not args.plot_only:
+            run_convergence(graded=(DX,), uniform=(), workers=args.workers)
+            run(workers=args.workers)
+        rve = RUNS / "rve_dx4"
+        rows = table(RUNS / "conv_graded", extra_rows={
+            "rigid": ("projectile (mesh 2 mm)", "rigid", rve, "v0670_dx0.004_rigid"),
+            "elastic": ("projectile (mesh 2 mm)", "elastic", rve, "v0670_dx0.004_elastic")})
+    print(markdown(rows))
+    print(f"{time.perf_counter() - t0:.1f} s; {note0} at the start, {machine_note()} at the end")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
