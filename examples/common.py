@@ -141,3 +141,14 @@ def history(case_dir: str | Path) -> dict[str, np.ndarray]:
     from coupling.simulation import read_history
 
     return read_history(Path(case_dir) / "history.csv")
+
+
+def save_figure(fig, png: Path, dpi: int = 120) -> Path:
+    """Lay out, write and close a matplotlib figure (creating its folder); returns the path."""
+    import matplotlib.pyplot as plt
+
+    png = Path(png)
+    png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png, dpi=dpi)
+    plt.close(fig)
+    return png

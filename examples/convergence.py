@@ -35,7 +35,7 @@ from typing import Any, Sequence
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from examples.common import RUNS, SMOKE, machine_note
+from examples.common import RUNS, SMOKE, machine_note, save_figure
 from examples.paper_sweep import depth_table
 
 #: Graded spacings of the study [m] (2 mm comes from the paper sweep).
@@ -153,10 +153,7 @@ def plot(rows: Sequence[dict[str, Any]], png: Path) -> Path:
     ax.grid(alpha=0.3, which="both")
     ax.legend()
     fig.tight_layout()
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
-    return png
+    return save_figure(fig, png, dpi=120)
 
 
 def main(argv: list[str] | None = None) -> int:

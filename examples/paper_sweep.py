@@ -41,7 +41,8 @@ import numpy as np
 if __package__ in (None, ""):                       # ``python examples/paper_sweep.py``
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from examples.common import RUNS, SMOKE, case_summaries, history, machine_note, reference_depth
+from examples.common import (RUNS, SMOKE, case_summaries, history, machine_note, reference_depth,
+                             save_figure)
 
 #: The striking velocities of Song & Cai (2003) / Forrestal et al. (1996) [m/s].
 VELOCITIES = (371.0, 590.0, 670.0, 722.0, 1126.0)
@@ -153,10 +154,7 @@ def plot_fig5(out_dir: Path, png: Path, converged: Sequence[Path] = ()) -> Path:
                     "(radius 15-30 d)")
     fig.suptitle("Velocity against depth, rigid projectile (triangles: Forrestal's depth)")
     fig.tight_layout()
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
-    return png
+    return save_figure(fig, png, dpi=110)
 
 
 def plot_fig6(series: dict[str, list[dict[str, Any]]], png: Path) -> Path:
@@ -185,10 +183,7 @@ def plot_fig6(series: dict[str, list[dict[str, Any]]], png: Path) -> Path:
     ax.legend(loc="upper left")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
-    return png
+    return save_figure(fig, png, dpi=120)
 
 
 def main(argv: list[str] | None = None) -> int:

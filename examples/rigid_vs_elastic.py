@@ -44,7 +44,8 @@ import numpy as np
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from examples.common import RUNS, SMOKE, case_summaries, history, machine_note, reference_depth
+from examples.common import (RUNS, SMOKE, case_summaries, history, machine_note, reference_depth,
+                             save_figure)
 
 VELOCITIES = (371.0, 670.0, 1126.0)
 #: Yield stress of the Forrestal projectiles' 4340 steel (Rc 45), about [Pa].
@@ -215,10 +216,7 @@ def plot(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path, window: float
     dx = rows[0]["dx"] * 1e3 if rows else float("nan")
     fig.suptitle(f"Rigid (solid) against elastic (dashed) projectile, dx = {dx:g} mm, mesh 2 mm")
     fig.tight_layout()
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
-    return png
+    return save_figure(fig, png, dpi=110)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -390,10 +390,9 @@ def plot_map(rows: Sequence[Mapping[str, Any]], png: Path) -> Path:
     fig.legend(handles=handles, loc="lower center", ncol=len(style), fontsize=8, frameon=False)
     fig.suptitle("stability map, 60 us windows (number: energy error, %)", fontsize=9)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
-    return png
+    from examples.common import save_figure
+
+    return save_figure(fig, png, dpi=110)
 
 
 STUDIES = ("map", "cfl", "low", "high", "spacing", "perforation")
