@@ -67,7 +67,6 @@ def parse_set(text: str) -> tuple[str, Any]:
     return key, value
 
 
-_split_set = parse_set          # the name coupling.sweep imports
 
 
 def _first_command(argv: Sequence[str]) -> str | None:
@@ -189,6 +188,16 @@ def _scene_for_run(args: argparse.Namespace):
         values["target.dx"] = args.dx
     if args.projectile is not None:
         values["projectile.model"] = args.projectile
+    values.update(run_overrides(args))
+    if args.threads is not None:
+        values["numerics.threads"] = args.threads
+    return scene.with_values(values) if values else scene
+
+
+def run_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The overrides `penetrate run` and `penetrate sweep` share: every ``--set``, then
+    ``--frames``, ``--end-time`` and ``--no-render`` (which win over a ``--set`` of the same key)."""
+    values: dict[str, Any] = {}
     for text in args.sets:
         key, value = parse_set(text)
         values[key] = value
@@ -196,11 +205,9 @@ def _scene_for_run(args: argparse.Namespace):
         values["output.frames"] = args.frames
     if args.end_time is not None:
         values["numerics.end_time"] = args.end_time
-    if args.threads is not None:
-        values["numerics.threads"] = args.threads
     if args.no_render:
         values["output.render"] = False
-    return scene.with_values(values) if values else scene
+    return values
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

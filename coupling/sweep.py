@@ -720,28 +720,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def _overrides(args: argparse.Namespace) -> dict[str, Any]:
-    from .cli import _split_set
-
-    values: dict[str, Any] = {}
-    for text in args.sets:
-        key, value = _split_set(text)
-        values[key] = value
-    if args.end_time is not None:
-        values["numerics.end_time"] = args.end_time
-    if args.frames is not None:
-        values["output.frames"] = args.frames
-    if args.no_render:
-        values["output.render"] = False
-    return values
-
-
 def run(args: argparse.Namespace) -> int:
     """``penetrate sweep``: run the sweep, print one line per case; 0 if every case finished,
     1 otherwise. Bad input raises :class:`SceneError` (the CLI exits 2)."""
+    from .cli import run_overrides  # the overrides `penetrate run` takes too
+
     rows = sweep(args.scene or "forrestal", args.velocities, args.dx, args.projectile,
                  out_dir=args.out, scheduler=args.scheduler, workers=args.workers,
-                 overrides=_overrides(args), progress=not args.no_progress)
+                 overrides=run_overrides(args), progress=not args.no_progress)
     for row in rows:
         depth = row.get("penetration_depth_m")
         wall = row.get("wall_time_s")
