@@ -60,6 +60,12 @@ class _Material:
     kind: int
 
     @property
+    def sound_speed(self) -> float:
+        """Initial longitudinal wave speed c_L = sqrt((K + 4G/3) / rho0) [m/s], with the
+        material's initial bulk modulus K (K_e for HJC) and shear modulus G."""
+        return math.sqrt((self.bulk_modulus + 4.0 * self.shear_modulus / 3.0) / self.rho0)
+
+    @property
     def model(self) -> str:
         """Model name used in scene files: 'elastic', 'von_mises' or 'hjc'."""
         return _MODEL_NAMES[self.kind]
@@ -138,11 +144,6 @@ class ElasticParams(_Material):
         """G = E / (2 (1 + nu)) [Pa]."""
         return _lame(self.E, self.nu)[1]
 
-    @property
-    def sound_speed(self) -> float:
-        """Initial longitudinal wave speed c_L = sqrt((K + 4G/3) / rho0) [m/s]."""
-        return math.sqrt((self.bulk_modulus + 4.0 * self.shear_modulus / 3.0) / self.rho0)
-
     def validate(self) -> None:
         """Raise ParameterError naming the first parameter out of range."""
         _check("rho0", self.rho0, 0.0)
@@ -172,7 +173,6 @@ class VonMisesParams(_Material):
 
     bulk_modulus = ElasticParams.bulk_modulus
     shear_modulus = ElasticParams.shear_modulus
-    sound_speed = ElasticParams.sound_speed
 
     def validate(self) -> None:
         """Raise ParameterError naming the first parameter out of range."""
@@ -274,11 +274,6 @@ class HJCParams(_Material):
     def shear_modulus(self) -> float:
         """G [Pa]."""
         return self.G
-
-    @property
-    def sound_speed(self) -> float:
-        """Initial longitudinal wave speed c_L = sqrt((K_e + 4G/3) / rho0) [m/s]."""
-        return math.sqrt((self.K_e + 4.0 * self.G / 3.0) / self.rho0)
 
     def validate(self) -> None:
         """Raise ParameterError naming the first parameter out of range."""
