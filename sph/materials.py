@@ -25,6 +25,7 @@ from .material_layout import (ELASTIC, HJC, I_G, I_K, I_RHO0, I_YIELD, N_ELASTIC
                               N_VON_MISES, VON_MISES)
 from . import material_layout as _lay
 from .plasticity import elastic_point, von_mises_point
+from .rates import S_FLUSH, flush
 
 __all__ = [
     "ELASTIC", "VON_MISES", "HJC", "ElasticParams", "VonMisesParams", "HJCParams",
@@ -436,11 +437,11 @@ def update_material(kind, params, dt, rho, e, d, w, s, p, damage, eps_p, mu_max,
             (s0, s1, s2, s3, pi, di, epi, mmi, ci, wpi) = hjc_point(
                 params, dt, rho[i], d[i, 0], d[i, 1], d[i, 2], d[i, 3], w[i],
                 s[i, 0], s[i, 1], s[i, 2], s[i, 3], damage[i], eps_p[i], mu_max[i])
-            s[i, 0] = s0
-            s[i, 1] = s1
-            s[i, 2] = s2
-            s[i, 3] = s3
-            p[i] = pi
+            s[i, 0] = flush(s0, S_FLUSH)
+            s[i, 1] = flush(s1, S_FLUSH)
+            s[i, 2] = flush(s2, S_FLUSH)
+            s[i, 3] = flush(s3, S_FLUSH)
+            p[i] = flush(pi, S_FLUSH)
             c[i] = ci
             damage[i] = di
             eps_p[i] = epi
@@ -452,11 +453,11 @@ def update_material(kind, params, dt, rho, e, d, w, s, p, damage, eps_p, mu_max,
             (s0, s1, s2, s3, pi, ci, depi, wpi) = von_mises_point(
                 g, k, rho0, y, dt, rho[i], d[i, 0], d[i, 1], d[i, 2], d[i, 3],
                 w[i], s[i, 0], s[i, 1], s[i, 2], s[i, 3])
-            s[i, 0] = s0
-            s[i, 1] = s1
-            s[i, 2] = s2
-            s[i, 3] = s3
-            p[i] = pi
+            s[i, 0] = flush(s0, S_FLUSH)
+            s[i, 1] = flush(s1, S_FLUSH)
+            s[i, 2] = flush(s2, S_FLUSH)
+            s[i, 3] = flush(s3, S_FLUSH)
+            p[i] = flush(pi, S_FLUSH)
             c[i] = ci
             eps_p[i] += depi
             dwp[i] = wpi
@@ -468,11 +469,11 @@ def update_material(kind, params, dt, rho, e, d, w, s, p, damage, eps_p, mu_max,
             (s0, s1, s2, s3, pi, ci) = elastic_point(
                 g, k, rho0, dt, rho[i], d[i, 0], d[i, 1], d[i, 2], d[i, 3], w[i],
                 s[i, 0], s[i, 1], s[i, 2], s[i, 3])
-            s[i, 0] = s0
-            s[i, 1] = s1
-            s[i, 2] = s2
-            s[i, 3] = s3
-            p[i] = pi
+            s[i, 0] = flush(s0, S_FLUSH)
+            s[i, 1] = flush(s1, S_FLUSH)
+            s[i, 2] = flush(s2, S_FLUSH)
+            s[i, 3] = flush(s3, S_FLUSH)
+            p[i] = flush(pi, S_FLUSH)
             c[i] = ci
             dwp[i] = 0.0
             mu = rho[i] / rho0 - 1.0

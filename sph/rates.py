@@ -1,8 +1,9 @@
 """SPH particle loops (numba): per-particle preparation, velocity gradient, pair forces.
 
 The pair loops run ``prange`` over particles i and write row i only; neighbour rows are sorted by
-j (sph.neighbours), so the sums do not depend on the thread count. The cheap per-particle loops
-are serial (a parallel region costs more than they do when the cores are shared).
+j (sph.neighbours), so the sums do not depend on the thread count. The per-particle loops are
+parallel too (each writes its own row); the reductions (energies, momentum, the viscous work) are
+serial numba loops in index order, never numpy's BLAS-backed dot (see :func:`weighted_sum`).
 
 Discrete equations (Song & Cai 2003 eqs. 4-5 and 8-15, re-derived; physics.md section 2)
 -------------------------------------------------------------------------------------------
@@ -79,7 +80,7 @@ and faces, where a full correction would stiffen the particle beyond the CFL lim
 (full; the bulk has det M = 0.977, next to the axis with the mirror images 1.0-1.2) [-]."""
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def prepare_loop(x, v, m, rho, c, p, s, dx0, cm, axisym, r_floor, use_as, as_eps,
                  area, hh, reff, pk):
     """Per-particle quantities at the current state (writes row i of every output).
@@ -94,7 +95,7 @@ def prepare_loop(x, v, m, rho, c, p, s, dx0, cm, axisym, r_floor, use_as, as_eps
     11-14 S = sigma C (rr, rz, zr, zz), 15-17 R (rr, zz, rz), 18 eta = w rho, 19-22 C, 23 unused.
     """
     n = x.shape[0]
-    for i in range(n):
+    for i in prange(n):
         if axisym:
             re = max(x[i, 0], r_floor * dx0[i])
             wgt = TWO_PI * re
@@ -480,21 +481,40 @@ def gradient_loop(pk, reff, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, 
         w[i] = 0.5 * (dudz - dvdr)
 
 
-@njit(cache=True)
+V_FLUSH = 1e-30
+"""Velocity components below this magnitude are set to 0 by :func:`kick_drift_loop` [m/s].
+
+SPH spreads a disturbance ahead of a wave with an exponentially small tail; without a floor the
+tail reaches subnormal numbers (< 2.2e-308), on which each arithmetic operation costs ~100 cycles:
+measured at 100k particles, 13k subnormal entries in the packed array after 200 steps doubled the
+force loop (51 -> 26 ms once flushed). 1e-30 m/s is 10^-16 of a 10^-14 m/s round-off floor."""
+S_FLUSH = 1e-20
+"""Stress (deviator components and pressure) below this magnitude is set to 0 by the material
+update (sph.materials.update_material) [Pa]; the same reason as :data:`V_FLUSH`."""
+
+
+@njit(cache=True, inline="always")
+def flush(x, floor):
+    """x, or 0.0 when |x| < floor (keeps subnormal numbers out of the pair loops)."""
+    return 0.0 if abs(x) < floor else x
+
+
+@njit(cache=True, parallel=True)
 def kick_drift_loop(x, v, a, dt, fixed, mirror_axis, wall, r_wall, s):
-    """Leapfrog: v += dt a; x += dt v; held particles (fixed) keep v = 0; reflect across mirrors.
+    """Leapfrog: v += dt a (components below V_FLUSH set to 0); x += dt v; held particles
+    (fixed) keep v = 0; reflect across mirrors.
 
     A particle that crosses r = 0 (or r = r_wall) is reflected: r -> -r (2 r_wall - r),
     u -> -u, s_rz -> -s_rz (it now stands for the mirror-image ring).
     """
     n = x.shape[0]
-    for i in range(n):
+    for i in prange(n):
         if fixed[i]:
             v[i, 0] = 0.0
             v[i, 1] = 0.0
             continue
-        v[i, 0] += dt * a[i, 0]
-        v[i, 1] += dt * a[i, 1]
+        v[i, 0] = flush(v[i, 0] + dt * a[i, 0], V_FLUSH)
+        v[i, 1] = flush(v[i, 1] + dt * a[i, 1], V_FLUSH)
         x[i, 0] += dt * v[i, 0]
         x[i, 1] += dt * v[i, 1]
         if mirror_axis and x[i, 0] < 0.0:
@@ -512,7 +532,8 @@ def viscous_heating_scale(m, v, a, avis, devis, dt):
     """Factor making the step's viscous heating equal the viscous work, -sum m a_vis . v^n with
     v^n = v^{n-1/2} + dt a / 2 (call before the kick). The heating rates of the force loop use
     v^{n-1/2}; for grid-scale oscillations that overstates the dissipation by a few per cent.
-    Returns (factor in [0, 2], viscous work rate [W])."""
+    Returns (factor in [0, 2], viscous work rate [W], heating rate sum m de_visc/dt [W]).
+    Serial: the sums do not depend on the thread count."""
     work = 0.0
     heat = 0.0
     for i in range(m.shape[0]):
@@ -520,8 +541,32 @@ def viscous_heating_scale(m, v, a, avis, devis, dt):
                         + avis[i, 1] * (v[i, 1] + 0.5 * dt * a[i, 1]))
         heat += m[i] * devis[i]
     if heat > 0.0:
-        return min(max(work / heat, 0.0), 2.0), work
-    return 1.0, work
+        return min(max(work / heat, 0.0), 2.0), work, heat
+    return 1.0, work, heat
+
+
+@njit(cache=True)
+def weighted_sum(m, a):
+    """sum_i m_i a_i of two (N,) arrays, serial in index order (deterministic, and no BLAS call:
+    numpy's dot wakes OpenBLAS's threads, which then spin on the cores numba's threads need and
+    had doubled the step time at 100k particles on two cores)."""
+    acc = 0.0
+    for i in range(m.shape[0]):
+        acc += m[i] * a[i]
+    return acc
+
+
+@njit(cache=True)
+def kinetic_and_momentum(m, v):
+    """(1/2 sum m |v|^2 [J], sum m v_r, sum m v_z [kg m/s]) of m (N,), v (N, 2); serial."""
+    ke = 0.0
+    pr = 0.0
+    pz = 0.0
+    for i in range(m.shape[0]):
+        ke += m[i] * (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1])
+        pr += m[i] * v[i, 0]
+        pz += m[i] * v[i, 1]
+    return 0.5 * ke, pr, pz
 
 
 @njit(cache=True)
@@ -531,7 +576,7 @@ def _sigma_dot_d(s, p, d, i):
             + (s[i, 2] - p[i]) * d[i, 2] + 2.0 * s[i, 3] * d[i, 3])
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def continuity_energy_pre(rho, e, s, p, d, devis, dt, rho_mid, vscale):
     """Continuity (time-centred) and the first half of the energy update.
 
@@ -539,7 +584,7 @@ def continuity_energy_pre(rho, e, s, p, d, devis, dt, rho_mid, vscale):
     e += dt/2 sigma^n : d / rho_mid + dt vscale de_visc/dt.
     """
     n = rho.shape[0]
-    for i in range(n):
+    for i in prange(n):
         tr = d[i, 0] + d[i, 1] + d[i, 2]
         h = 0.5 * dt * tr
         r0 = rho[i]
@@ -550,24 +595,24 @@ def continuity_energy_pre(rho, e, s, p, d, devis, dt, rho_mid, vscale):
         e[i] += 0.5 * dt * _sigma_dot_d(s, p, d, i) / rm + dt * vscale * devis[i]
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def energy_post(e, s, p, d, dt, rho_mid, wp, dwp):
     """Second half of the energy update with the new stress: e += dt/2 sigma^{n+1} : d / rho_mid;
     the cumulative plastic work per unit mass wp += dwp [J/kg]."""
     n = e.shape[0]
-    for i in range(n):
+    for i in prange(n):
         e[i] += 0.5 * dt * _sigma_dot_d(s, p, d, i) / rho_mid[i]
         wp[i] += dwp[i]
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def dt_loop(x, m, rho, dx0, c, v, mumax, axisym, r_floor, cfl, c_l, c_q):
     """Stable step [s] at the current state: min_i cfl h_i / (c_i + |v_i|) and the viscous limit
     min_i cfl h_i / (0.6 (C_L c_i + C_Q max_j |mu_ij|)), h_i = 2 sqrt(A_i / pi) from the current
     area (as in :func:`prepare_loop`); mumax from the last force loop."""
     n = x.shape[0]
     best = math.inf
-    for i in range(n):
+    for i in prange(n):
         if axisym:
             a = m[i] / (TWO_PI * max(x[i, 0], r_floor * dx0[i]) * rho[i])
         else:
@@ -577,7 +622,7 @@ def dt_loop(x, m, rho, dx0, c, v, mumax, axisym, r_floor, cfl, c_l, c_q):
         dt1 = cfl * h / (c[i] + sp) if c[i] + sp > 0.0 else math.inf
         vis = 0.6 * (c_l * c[i] + c_q * mumax[i])
         dt2 = cfl * h / vis if vis > 0.0 else math.inf
-        best = min(best, dt1, dt2)
+        best = min(best, min(dt1, dt2))
     return best
 
 

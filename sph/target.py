@@ -305,7 +305,8 @@ class Target:
     def _advance(self, dt: float) -> None:
         st = self.state
         t0 = time.perf_counter()
-        vscale, vwork = rates.viscous_heating_scale(st.m, st.v, st.a, self._avis, self.devis, dt)
+        vscale, vwork, vheat = rates.viscous_heating_scale(st.m, st.v, st.a, self._avis,
+                                                           self.devis, dt)
         rates.kick_drift_loop(st.x, st.v, st.a, dt, self.fixed, self._mirror, self._wall,
                               self.r_wall, st.s)
         self._prepare()
@@ -314,7 +315,7 @@ class Target:
         t0 = time.perf_counter()
         rates.continuity_energy_pre(st.rho, st.e, st.s, st.p, self._d, self.devis, dt,
                                     self._rho_mid, vscale)
-        self._viscous_work += dt * vscale * float(np.dot(st.m, self.devis))
+        self._viscous_work += dt * vscale * vheat
         self.timings["integrate"] += time.perf_counter() - t0
         t0 = time.perf_counter()
         update_material(self._kind, self._params, dt, st.rho, st.e, self._d, self._w, st.s,
@@ -353,15 +354,15 @@ class Target:
     def kinetic_energy(self) -> float:
         """1/2 sum m |v|^2 [J] (ring totals; planar per unit thickness)."""
         st = self.state
-        return 0.5 * float(np.dot(st.m, np.einsum("ij,ij->i", st.v, st.v)))
+        return float(rates.kinetic_and_momentum(st.m, st.v)[0])
 
     def internal_energy(self) -> float:
         """sum m e [J] (includes plastic work and viscous heating)."""
-        return float(np.dot(self.state.m, self.state.e))
+        return float(rates.weighted_sum(self.state.m, self.state.e))
 
     def plastic_work(self) -> float:
         """sum m * cumulative plastic work per unit mass [J] (part of internal_energy)."""
-        return float(np.dot(self.state.m, self.wp))
+        return float(rates.weighted_sum(self.state.m, self.wp))
 
     def viscous_work(self) -> float:
         """Cumulative artificial-viscosity heating [J] (part of internal_energy)."""
@@ -370,7 +371,8 @@ class Target:
     def momentum(self) -> np.ndarray:
         """(2,) total momentum sum m v [kg m/s] (the r component is not conserved by the axis)."""
         st = self.state
-        return st.m @ st.v
+        _, pr, pz = rates.kinetic_and_momentum(st.m, st.v)
+        return np.array([pr, pz])
 
     def check_finite(self) -> str | None:
         """None if every field is finite, else a message naming the first bad particle and field."""
