@@ -4,7 +4,7 @@ Question
     How does the final depth of the paper's 670 m/s shot (rigid projectile, the product's default
     numerics) change with the finest particle spacing dx, on the graded lattice (the default,
     ``target.grading = "auto"``) and on the uniform one (``target.grading = 1``: the whole
-    0.173 m x 0.596 m section at dx), and what does each spacing cost? Per run: particles, steps,
+    0.346 m x 0.596 m section at dx), and what does each spacing cost? Per run: particles, steps,
     wall time, depth, the change against the finest run and the error against Forrestal's depth.
     The figure is |error| against wall time (the Pareto front of the runs).
 
@@ -12,9 +12,9 @@ Command
     ``.venv/bin/python examples/convergence.py [--workers 2]``
     (``--smoke``: 4 and 5 mm, 50 us, a few seconds, in a temporary directory).
 
-    The 2 mm graded run is the 670 m/s case of ``examples/paper_sweep.py``
-    (``runs/issue5/paper_dx2/``, which also writes frames; frame output is a small part of its
-    wall time); the other spacings are sweeps into ``runs/issue5/conv_graded/`` and
+    The 2 and 1.5 mm graded runs are the 670 m/s cases of ``examples/paper_sweep.py``
+    (``runs/issue5/paper_dx2/``, ``paper_dx1.5/``, which also write frames; frame output is a
+    small part of their wall time); the other spacings are sweeps into ``runs/issue5/conv_graded/`` and
     ``runs/issue5/conv_uniform/``, one numba thread per case. Finished cases are skipped.
 
 Cost measured: see docs/results.md.
@@ -38,8 +38,8 @@ if __package__ in (None, ""):
 from examples.common import RUNS, SMOKE, machine_note, save_figure
 from examples.paper_sweep import depth_table
 
-#: Graded spacings of the study [m] (2 mm comes from the paper sweep).
-GRADED_DX = (0.004, 0.003, 0.0015)
+#: Graded spacings of the study [m] (2 and 1.5 mm come from the paper sweeps).
+GRADED_DX = (0.004, 0.003, 0.001)
 #: Uniform spacings [m] (finer ones cost too much on two cores: 2 mm is ~26k particles).
 UNIFORM_DX = (0.004, 0.003)
 OVERRIDES = {"output.frames": 0, "output.render": False, "numerics.threads": 1}
@@ -148,7 +148,7 @@ def plot(rows: Sequence[dict[str, Any]], png: Path) -> Path:
     ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("wall time, one thread [s]")
     ax.set_ylabel("|depth error against Forrestal| [%]")
-    ax.set_title("670 m/s, rigid projectile: accuracy against cost (auto target: radius 13 d)")
+    ax.set_title("670 m/s, rigid projectile: accuracy against cost (auto target: radius P = 0.346 m)")
     ax.set_ylim(bottom=0.0)
     ax.grid(alpha=0.3, which="both")
     ax.legend()
@@ -175,10 +175,8 @@ def main(argv: list[str] | None = None) -> int:
     else:
         if not args.plot_only:
             run(workers=args.workers)
-        dirs = {"graded": [RUNS / "conv_graded", sweep_dir(0.002)],
-                "uniform": [RUNS / "conv_uniform"],
-                # examples/target_size.py: the graded lattice in a size-converged target
-                "graded, radius 27 d": [RUNS / "size_big670", RUNS / "size_wide15"]}
+        dirs = {"graded": [RUNS / "conv_graded", sweep_dir(0.002), sweep_dir(0.0015)],
+                "uniform": [RUNS / "conv_uniform"]}
         figures = args.figures
     rows = table(dirs)
     print(markdown(rows))
