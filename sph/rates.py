@@ -162,17 +162,20 @@ def prepare_loop(x, v, m, rho, c, p, s, dx0, cm, axisym, r_floor, use_as, as_eps
 @njit(cache=True)
 def _pair(dxr, dz, h, uir, uiz, ujr, ujz, p0, p1, p2, p3, r0, r1, r2, wsum, aj_eta,
           rho_ij, c_ij, dp, c_l, c_q, eps, use_as, as_n):
-    """One pair (i, j or an image of j): returns (a_r, a_z, de_visc, |mu|, av_r, av_z) for i.
+    """One pair (i, j or an image of j): returns (a_r, a_z, de_visc, |mu|, av_r, av_z, de_as)
+    for i.
 
     p0..p3: the stress bracket om_o S_i + om_x S_j (rr, rz, zr, zz) [Pa m]; r0..r2: the
     artificial-stress bracket (rr, zz, rz) [Pa m]; wsum = w_i + w_j [m] (viscosity);
     aj_eta = A_j / eta_i [m^3/kg]. Returns the acceleration of i from j [m/s^2], the viscous
     heating rate of i [W/kg], |mu_ij| [m/s] (0 when not approaching) and the viscous part of the
-    acceleration (av_r, av_z) [m/s^2].
+    acceleration (av_r, av_z) [m/s^2], and the heating rate of i by the artificial stress
+    de_as = -1/2 a_as . (v_i - v_j) [W/kg] (the work the pair's artificial-stress force does on
+    the relative motion, booked as internal energy the way the viscous heating is).
     """
     d2 = dxr * dxr + dz * dz
     if d2 >= 4.0 * h * h or d2 <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     d = math.sqrt(d2)
     dwv = aj_eta * dw_cubic(d, h) / d
     gr = dwv * dxr
@@ -190,6 +193,7 @@ def _pair(dxr, dz, h, uir, uiz, ujr, ujz, p0, p1, p2, p3, r0, r1, r2, wsum, aj_e
         p0 -= pq
         p3 -= pq
         de = 0.5 * pq * (vr * gr + vz * gz)
+    deas = 0.0
     if use_as:
         f = w_cubic(d, h) / w_cubic(dp, h)
         if as_n == 4.0:
@@ -197,16 +201,20 @@ def _pair(dxr, dz, h, uir, uiz, ujr, ujz, p0, p1, p2, p3, r0, r1, r2, wsum, aj_e
             fn = f2 * f2
         else:
             fn = f ** as_n
-        p0 += fn * r0
-        p3 += fn * r1
-        p1 += fn * r2
-        p2 += fn * r2
-    return p0 * gr + p1 * gz, p2 * gr + p3 * gz, de, amu, -pq * gr, -pq * gz
+        t0 = fn * r0
+        t1 = fn * r1
+        t2 = fn * r2
+        p0 += t0
+        p3 += t1
+        p1 += t2
+        p2 += t2
+        deas = -0.5 * ((t0 * gr + t2 * gz) * vr + (t2 * gr + t1 * gz) * vz)
+    return p0 * gr + p1 * gz, p2 * gr + p3 * gz, de, amu, -pq * gr, -pq * gz, deas
 
 
 @njit(cache=True, parallel=True)
 def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c_l, c_q, eps,
-               use_as, as_n, a, devis, mumax, avis):
+               use_as, as_n, a, devis, mumax, avis, deas):
     """Pair forces, viscosity, artificial stress and the hoop term (module docstring).
 
     pk (N, NPK) from :func:`prepare_loop`; sig_tt (N,) total hoop stress s_tt - p [Pa];
@@ -214,7 +222,8 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
     images across r = r_wall [m]; reach: a particle farther than this from a mirror has no image
     in reach (2 (hh_i + max hh) bounds it) [m]. Writes a (N, 2) [m/s^2], devis (N,) viscous
     heating rate [W/kg], mumax (N,) largest |mu_ij| [m/s] (for the viscous time-step limit) and
-    avis (N, 2) the viscous part of a [m/s^2].
+    avis (N, 2) the viscous part of a [m/s^2] and deas (N,) the artificial-stress heating rate
+    [W/kg] (0 without it).
     """
     n = pk.shape[0]
     ww = 2.0 * TWO_PI * r_wall if axisym else 0.0     # w(2R - r) = ww - w(r) (axisymmetric)
@@ -243,6 +252,7 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
         mum = 0.0
         avr = 0.0
         avz = 0.0
+        dea = 0.0
         nc = cnt[i]
         # real neighbours, ascending j
         for kk in range(nc):
@@ -255,7 +265,7 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
             wj = pk[j, 5]
             wsum = wi + wj
             om = 0.5 * wsum                  # the pair's mean ring weight (w_i + w_j) / 2
-            fr, fz, dd, am, vr_, vz_ = _pair(dxr, dz, h, uir, uiz, pk[j, 2], pk[j, 3],
+            fr, fz, dd, am, vr_, vz_, dq = _pair(dxr, dz, h, uir, uiz, pk[j, 2], pk[j, 3],
                                    om * (si0 + pk[j, 11]), om * (si1 + pk[j, 12]),
                                    om * (si2 + pk[j, 13]), om * (si3 + pk[j, 14]),
                                    om * (ti0 + pk[j, 15]), om * (ti1 + pk[j, 16]),
@@ -269,6 +279,7 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
             mum = max(mum, am)
             avr += vr_
             avz += vz_
+            dea += dq
         # mirror images of i itself (kk = -1) and of its neighbours, only near a mirror
         near_axis = mirror_axis and ri < reach
         near_wall = wall and r_wall - ri < reach
@@ -319,7 +330,7 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
                         wim = ww - wi if axisym else wi
                     om_o = 0.5 * (wi + wjm)          # weight of j' in the stencil of i
                     om_x = 0.5 * (wj + wim)          # weight of i' in the stencil of j
-                    fr, fz, dd, am, vr_, vz_ = _pair(dxr, dz, h, uir, uiz, -ujr, ujz,
+                    fr, fz, dd, am, vr_, vz_, dq = _pair(dxr, dz, h, uir, uiz, -ujr, ujz,
                                            om_o * si0 + om_x * sj0, om_o * si1 - om_x * sj1,
                                            om_o * si2 - om_x * sj2, om_o * si3 + om_x * sj3,
                                            r0, r1, r2, wsum, aj_eta,
@@ -331,6 +342,7 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
                     mum = max(mum, am)
                     avr += vr_
                     avz += vz_
+                    dea += dq
         if axisym:
             # hoop ring force -2 pi A_i sigma_tt,i per unit ring mass (conjugate to d_tt = u / r)
             ar -= sig_tt[i] * TWO_PI / etai
@@ -340,6 +352,7 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
         mumax[i] = mum
         avis[i, 0] = avr
         avis[i, 1] = avz
+        deas[i] = dea
 
 
 @njit(cache=True)
@@ -577,11 +590,11 @@ def _sigma_dot_d(s, p, d, i):
 
 
 @njit(cache=True, parallel=True)
-def continuity_energy_pre(rho, e, s, p, d, devis, dt, rho_mid, vscale):
+def continuity_energy_pre(rho, e, s, p, d, devis, deas, dt, rho_mid, vscale):
     """Continuity (time-centred) and the first half of the energy update.
 
     rho^{n+1} = rho^n (1 - dt tr d / 2) / (1 + dt tr d / 2); rho_mid = (rho^n + rho^{n+1}) / 2;
-    e += dt/2 sigma^n : d / rho_mid + dt vscale de_visc/dt.
+    e += dt/2 sigma^n : d / rho_mid + dt vscale de_visc/dt + dt de_as/dt (deas (N,) [W/kg]).
     """
     n = rho.shape[0]
     for i in prange(n):
@@ -592,7 +605,7 @@ def continuity_energy_pre(rho, e, s, p, d, devis, dt, rho_mid, vscale):
         rho[i] = r1
         rm = 0.5 * (r0 + r1)
         rho_mid[i] = rm
-        e[i] += 0.5 * dt * _sigma_dot_d(s, p, d, i) / rm + dt * vscale * devis[i]
+        e[i] += 0.5 * dt * _sigma_dot_d(s, p, d, i) / rm + dt * (vscale * devis[i] + deas[i])
 
 
 @njit(cache=True, parallel=True)

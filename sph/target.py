@@ -192,6 +192,7 @@ class Target:
         self._dwp = np.zeros(n)
         # state beyond Particles (checkpointed)
         self.devis = np.zeros(n)        # viscous heating rate of the last compute_rates [W/kg]
+        self.deas = np.zeros(n)         # artificial-stress heating rate of the same [W/kg]
         self.mumax = np.zeros(n)        # largest |mu_ij| of the last compute_rates [m/s]
         self.wp = np.zeros(n)           # cumulative plastic work per unit mass [J/kg]
         self._viscous_work = 0.0        # cumulative viscous heating [J]
@@ -281,7 +282,8 @@ class Target:
         rates.force_loop(self._pk, self._sig_tt, self.nlist.idx, self.nlist.cnt, self._axisym,
                          self._mirror, self._wall, self.r_wall, self._reach(), nm.c_l, nm.c_q,
                          nm.eps, nm.tensile_instability == "artificial_stress",
-                         float(nm.artificial_stress_n), st.a, self.devis, self.mumax, self._avis)
+                         float(nm.artificial_stress_n), st.a, self.devis, self.mumax, self._avis,
+                         self.deas)
         self.timings["rates"] += time.perf_counter() - t0
 
     def add_forces(self, f: np.ndarray) -> None:
@@ -313,7 +315,7 @@ class Target:
         self.timings["integrate"] += time.perf_counter() - t0
         self._kinematics()
         t0 = time.perf_counter()
-        rates.continuity_energy_pre(st.rho, st.e, st.s, st.p, self._d, self.devis, dt,
+        rates.continuity_energy_pre(st.rho, st.e, st.s, st.p, self._d, self.devis, self.deas, dt,
                                     self._rho_mid, vscale)
         self._viscous_work += dt * vscale * vheat
         self.timings["integrate"] += time.perf_counter() - t0
@@ -402,7 +404,7 @@ class Target:
     def get_state(self) -> dict:
         """Everything the next step reads, as copies (exact, bit-identical continuation)."""
         d = {f"p_{k}": np.array(v, copy=True) for k, v in self.state._asdict().items()}
-        d.update(devis=self.devis.copy(), mumax=self.mumax.copy(), wp=self.wp.copy(),
+        d.update(devis=self.devis.copy(), deas=self.deas.copy(), mumax=self.mumax.copy(), wp=self.wp.copy(),
                  avis=self._avis.copy(),
                  cm=self._cm.copy(), d=self._d.copy(), w=self._w.copy(),
                  viscous_work=np.array(self._viscous_work), t=np.array(self.t),
@@ -425,6 +427,7 @@ class Target:
                 raise ValueError(f"set_state: {k} has shape {src.shape}, the target {dst.shape}")
             dst[...] = src
         self.devis[...] = d["devis"]
+        self.deas[...] = d.get("deas", 0.0)     # checkpoints before the artificial-stress heating
         self._avis[...] = d["avis"]
         self.mumax[...] = d["mumax"]
         self.wp[...] = d["wp"]

@@ -96,14 +96,19 @@ def test_artificial_stress_effect_on_the_coarse_plate():
     """The Gray-Monaghan-Swift artificial stress (eps 0.3, n 4) repels tensile nearest neighbours:
     for this small-amplitude (linear) oscillation it softens the plate, lengthening the period
     (measured 0.263 s -> 0.286 s at dx = 4 mm, 0.278 s -> 0.293 s at 2 mm). It stays stable and
-    within 15 % of the thin-plate value."""
+    within 15 % of the thin-plate value. The work of its forces is booked as internal energy
+    (sph.rates._pair's de_as): the total energy is kept as well as without it (measured at
+    1.15 T: -4.3e-4 with and without; +4.5e-3 with it before the booking)."""
     t_ref = thin_plate_period()
-    _, t, y, v, _ = plate_run(4e-3, 1.25 * t_ref)
+    tgt, t, y, v, e0 = plate_run(4e-3, 1.25 * t_ref)
     plain, _ = measured_period(t, y, v)
-    _, t, y, v, _ = plate_run(4e-3, 1.25 * t_ref, tensile_instability="artificial_stress")
+    err_plain = (tgt.kinetic_energy() + tgt.internal_energy()) / e0 - 1.0
+    tgt, t, y, v, e0 = plate_run(4e-3, 1.25 * t_ref, tensile_instability="artificial_stress")
     with_as, _ = measured_period(t, y, v)
+    err_as = (tgt.kinetic_energy() + tgt.internal_energy()) / e0 - 1.0
     assert with_as > plain
     assert abs(with_as / t_ref - 1.0) < 0.15, with_as
+    assert abs(err_as) < 1.5e-3 and abs(err_as - err_plain) < 1e-3, (err_as, err_plain)
 
 
 @pytest.mark.slow
