@@ -144,7 +144,8 @@ class Simulation:
                                tensile_instability=n.tensile_instability,
                                viscosity_switch=n.viscosity_switch)
         return Target(parts, material, numerics=numerics,
-                      boundary=Boundary(outer=t.outer, rear=t.rear), geometry="axisymmetric")
+                      boundary=Boundary(outer=t.outer, rear=t.rear, radius=float(t.radius)),
+                      geometry="axisymmetric")
 
     # -- diagnostics ----------------------------------------------------------------------------
     def momentum_z(self) -> float:

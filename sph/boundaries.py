@@ -5,7 +5,9 @@
   (sph.rates); a particle that crosses r < 0 is reflected. Axisymmetric geometry needs it;
   planar geometry may use ``"free"`` (no mirror: a free body anywhere in the plane).
 - ``outer="free"``: the outer face r = R is a free surface (nothing is done).
-  ``outer="confined"``: a rigid frictionless wall at R (the outer edge of the initial lattice):
+  ``outer="confined"``: a rigid frictionless wall at R (``radius``, by default the outer edge
+  of the initial lattice, max(r_i + dx0_i / 2), which is off by up to ~dx/40 where the edge cells
+  are not square: give the lattice's radius when it is known):
   mirror particles across r = R (2R - r, u -> -u, s_rz -> -s_rz) enter the rates, and a
   particle that crosses r > R is reflected. u -> 0 at the wall, z-sliding is free, and the
   interior kernel sums stay complete next to the wall (no half-kernel softening there).
@@ -29,11 +31,13 @@ AXIS = ("mirror", "free")
 
 @dataclass(frozen=True)
 class Boundary:
-    """Boundary choices of a target (see the module docstring)."""
+    """Boundary choices of a target (see the module docstring); radius [m] of a confined
+    outer wall (None: the lattice's outer edge)."""
 
     outer: str = "free"
     rear: str = "free"
     axis: str = "mirror"
+    radius: float | None = None
 
     def validate(self, geometry: str = "axisymmetric") -> None:
         """Raise ParameterError naming the first bad field."""
@@ -43,6 +47,9 @@ class Boundary:
             raise ParameterError(f"boundary rear = {self.rear!r} is not known: use one of {REAR}")
         if self.axis not in AXIS:
             raise ParameterError(f"boundary axis = {self.axis!r} is not known: use one of {AXIS}")
+        if self.radius is not None and not (np.isfinite(self.radius) and self.radius > 0.0):
+            raise ParameterError(f"boundary radius = {self.radius!r} is out of range: it must be a "
+                                 "finite number > 0 (or None: the lattice's outer edge)")
         if geometry == "axisymmetric" and self.axis != "mirror":
             raise ParameterError(
                 f"boundary axis = {self.axis!r} is out of range: axisymmetric targets need 'mirror'")

@@ -163,7 +163,14 @@ class Target:
             raise ParameterError(f"particle r = {float(parts.x[:, 0].min())} is out of range: "
                                  "with the axis mirror every particle needs r >= 0")
         self._wall = self.boundary.outer == "confined"
-        self.r_wall = outer_radius(parts.x, parts.dx0) if self._wall else math.inf
+        self.r_wall = math.inf
+        if self._wall:
+            edge = outer_radius(parts.x, parts.dx0)
+            self.r_wall = edge if self.boundary.radius is None else float(self.boundary.radius)
+            if float(parts.x[:, 0].max()) >= self.r_wall:
+                raise ParameterError(f"boundary radius = {self.r_wall:g} is out of range: the "
+                                     f"confined wall must lie outside every particle (max r = "
+                                     f"{float(parts.x[:, 0].max()):g} m; lattice edge {edge:g} m)")
         mask = np.zeros(n, bool)
         if self.boundary.rear == "fixed":
             mask |= rear_mask(parts.x, parts.dx0)

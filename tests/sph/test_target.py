@@ -369,3 +369,24 @@ def test_hjc_punch_on_a_graded_target_conserves_energy():
     assert tgt.plastic_work() > 0.0 and tgt.viscous_work() > 0.0
     assert abs(energies[-1] - 1.0) < 0.01, energies[-1]
     assert tgt.plastic_work() + tgt.viscous_work() < tgt.internal_energy() * 1.0001
+
+
+def test_confined_wall_at_the_given_radius():
+    """A confined wall sits at Boundary.radius when given (the scene's radius), not at the
+    lattice's outer edge max(r + dx0/2), which is 0.16 mm off for a 3-level graded lattice of
+    radius 0.1 m (edge cells not square); a radius inside the particles is refused."""
+    from sph import lattice
+    from sph.particles import Particles
+
+    lat = lattice.graded(0.1, 0.2, 0.002, 0.02, 0.05, levels=3)
+    parts = Particles.from_lattice(lat, paper_elastic(), "axisymmetric")
+    default = Target(parts, paper_elastic(), boundary=Boundary(outer="confined"))
+    assert default.r_wall == pytest.approx(0.1, abs=5e-4)
+    assert default.r_wall != 0.1
+    given = Target(Particles.from_lattice(lat, paper_elastic(), "axisymmetric"), paper_elastic(),
+                   boundary=Boundary(outer="confined", radius=0.1))
+    assert given.r_wall == 0.1
+    for bad in (0.05, -1.0, float("nan")):
+        with pytest.raises(ParameterError, match="boundary radius"):
+            Target(Particles.from_lattice(lat, paper_elastic(), "axisymmetric"), paper_elastic(),
+                   boundary=Boundary(outer="confined", radius=bad))
