@@ -9,7 +9,7 @@ Question
     against striking velocity with the reference curve; a table of the relative error per shot.
 
 Command
-    ``.venv/bin/python examples/paper_sweep.py [--dx 0.002] [--workers 2]``
+    ``.venv/bin/python examples/paper_sweep.py [--dx 0.0015] [--workers 2]``
     (``--smoke``: dx 4 mm, 50 us, two velocities, a few seconds; writes to a temporary directory).
 
     The runs are a ``coupling.sweep.sweep`` of the built-in ``forrestal`` scene (rigid
@@ -47,7 +47,7 @@ from examples.common import (RUNS, SMOKE, case_summaries, history, machine_note,
 #: The striking velocities of Song & Cai (2003) / Forrestal et al. (1996) [m/s].
 VELOCITIES = (371.0, 590.0, 670.0, 722.0, 1126.0)
 #: The spacing the documents recommend for production runs [m] (see examples/convergence.py).
-PRODUCTION_DX = 0.002
+PRODUCTION_DX = 0.0015
 #: The sweep's per-case overrides: one numba thread (two cases run side by side on two cores),
 #: 40 frames for the pictures, no in-run rendering.
 OVERRIDES = {"output.frames": 40, "output.render": False, "numerics.threads": 1}
@@ -104,17 +104,6 @@ def markdown(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
-def size_converged_cases(dx: float = 0.002, root: Path = RUNS) -> list[Path]:
-    """The case directories of the five shots at ``dx`` in size-converged targets
-    (``examples/target_size.py``; 1126 m/s: the auto-sized target, radius 29 d), where run."""
-    from coupling.sweep import case_name
-
-    where = {371.0: "size_big", 590.0: "size_wide2", 670.0: "size_big670", 722.0: "size_wide2",
-             1126.0: sweep_dir(dx, root).name}
-    out = [Path(root) / d / case_name(v, dx, "rigid") for v, d in where.items()]
-    return [d for d in out if (d / "summary.json").is_file()]
-
-
 def _fig5_panel(ax, cases: Sequence[Path], title: str) -> None:
     from coupling.scene import load_scene
 
@@ -134,24 +123,20 @@ def _fig5_panel(ax, cases: Sequence[Path], title: str) -> None:
     ax.grid(alpha=0.3)
 
 
-def plot_fig5(out_dir: Path, png: Path, converged: Sequence[Path] = ()) -> Path:
+def plot_fig5(out_dir: Path, png: Path, others: Sequence[Path] = ()) -> Path:
     """Fig. 5: projectile velocity [m/s] against nose depth [mm], one curve per shot, with
-    Forrestal's depth marked on the axis (triangles); a second panel for the ``converged``
-    case directories (size-converged targets) when given."""
+    Forrestal's depth marked on the axis (triangles); one panel for ``out_dir`` and one for
+    each sweep directory of ``others`` (other spacings) that holds finished cases."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = depth_table(out_dir)
-    cases = [Path(out_dir) / r["case"] for r in rows]
-    dx = rows[0]["dx"] * 1e3 if rows else float("nan")
-    n = 2 if converged else 1
-    fig, axes = plt.subplots(1, n, figsize=(7 * n, 4.5), squeeze=False)
-    _fig5_panel(axes[0, 0], cases, f"dx = {dx:g} mm, auto-sized targets (radius rule before "
-                "7e470d1)" if converged else f"dx = {dx:g} mm, rigid")
-    if converged:
-        _fig5_panel(axes[0, 1], converged, f"dx = {dx:g} mm, size-converged targets "
-                    "(radius 15-30 d)")
+    dirs = [Path(out_dir)] + [Path(o) for o in others if depth_table(o)]
+    fig, axes = plt.subplots(1, len(dirs), figsize=(7 * len(dirs), 4.5), squeeze=False)
+    for ax, d in zip(axes[0], dirs):
+        rows = depth_table(d)
+        dx = rows[0]["dx"] * 1e3 if rows else float("nan")
+        _fig5_panel(ax, [d / r["case"] for r in rows], f"dx = {dx:g} mm, rigid, auto-sized targets")
     fig.suptitle("Velocity against depth, rigid projectile (triangles: Forrestal's depth)")
     fig.tight_layout()
     return save_figure(fig, png, dpi=110)
@@ -173,7 +158,7 @@ def plot_fig6(series: dict[str, list[dict[str, Any]]], png: Path) -> Path:
                     1.15 * np.asarray(reference_depth(scene, v)) * 1e3, color="0.85",
                     label="+-15 %")
     for (label, rows), marker in zip(series.items(), "osD^v<>P"):
-        open_marker = "bigger" in label                # the size study's runs: open markers
+        open_marker = "bigger" in label                # a bigger target: open markers
         ax.plot([r["velocity"] for r in rows], [r["depth"] * 1e3 for r in rows], marker,
                 label=label, ms=9 if open_marker else 7, mfc="none" if open_marker else None,
                 mew=1.5)
@@ -191,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dx", type=float, default=PRODUCTION_DX, help="finest spacing [m]")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--figures", type=Path, default=FIGURES)
-    parser.add_argument("--also", type=float, nargs="*", default=[0.003, 0.0015],
+    parser.add_argument("--also", type=float, nargs="*", default=[0.002, 0.003],
                         help="other spacings [m] whose finished cases (runs/issue5/paper_dx<mm>/) "
                              "Fig. 6 also shows; not run here (run them with --dx)")
     parser.add_argument("--plot-only", action="store_true",
@@ -216,14 +201,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"dx = {dx * 1e3:g} mm:")
             print(markdown(depth_table(sweep_dir(dx))))
             series[f"SPH, dx = {dx * 1e3:g} mm"] = depth_table(sweep_dir(dx))
-    # the bigger targets of examples/target_size.py, where they have been run
-    big = [r for name in ("size_big", "size_big670", "size_big1126", "size_wide2", "size_wide15")
-           for r in depth_table(RUNS / name)]
-    for dx in sorted({r["dx"] for r in big}):
-        if not args.smoke:
-            series[f"SPH, dx = {dx * 1e3:g} mm, bigger target"] = [r for r in big if r["dx"] == dx]
-    converged = [] if args.smoke else size_converged_cases(args.dx)
-    print(plot_fig5(out_dir, figures / "fig5_velocity_depth.png", converged))
+    others = [] if args.smoke else [sweep_dir(dx) for dx in args.also if dx != args.dx]
+    print(plot_fig5(out_dir, figures / "fig5_velocity_depth.png", others[:1]))
     print(plot_fig6(series, figures / "fig6_depth_velocity.png"))
     print(f"sum of case wall times {sum(r['wall'] for r in rows):.0f} s; this script "
           f"{time.perf_counter() - t0:.1f} s; {note0} at the start, {machine_note()} at the end")

@@ -10,7 +10,7 @@ Question
     ``--every``-th frame of the 670 m/s run and writes a GIF with PIL.
 
 Command
-    ``.venv/bin/python examples/render_targets.py [--dx 0.002]``
+    ``.venv/bin/python examples/render_targets.py [--dx 0.0015]``
     (needs the frames of ``examples/paper_sweep.py``'s runs; ``--smoke``: one 4 mm, 30 us run
     with 3 frames in a temporary directory, a few seconds plus the renders).
 
@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     from coupling.sweep import case_name
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--dx", type=float, default=0.002)
+    parser.add_argument("--dx", type=float, default=0.0015)
     parser.add_argument("--every", type=int, default=2, help="GIF: every n-th frame")
     parser.add_argument("--figures", type=Path, default=FIGURES)
     parser.add_argument("--smoke", action="store_true")
