@@ -13,7 +13,7 @@ compressive wave runs in and the neighbour list is rebuilt as particles move.
 Run::
 
     python benchmarks/sph_step.py --particles 100000 --threads 2      # < 1 min
-    python benchmarks/sph_step.py --sweep                              # 20k/100k/400k x 1/2 threads
+    python benchmarks/sph_step.py --sweep                              # 5k/20k/100k/400k x 1/2 threads
     python benchmarks/sph_step.py --profile --threads 1                # CPU time per numba kernel
     python benchmarks/sph_step.py --neighbours --threads 2             # neighbour-list build only
 
@@ -108,7 +108,9 @@ def build_target(particles: int, radius: float = 0.15):
     parts = lattice.uniform(radius, 2 * n_r * dx, dx, rho0=mat)
     hit = (parts.x[:, 0] <= max(FORRESTAL_RADIUS, 2 * dx)) & (parts.x[:, 1] <= max(IMPACT_DEPTH, 3 * dx))
     parts.v[hit, 1] = V_IMPACT
-    return Target(parts, mat), dx
+    target = Target(parts, mat)
+    target.serial_below = 0          # measure the thread count asked for, even for small targets
+    return target, dx
 
 
 def array_bytes(target) -> int:
@@ -282,7 +284,7 @@ def report(r: dict) -> None:
 
 def sweep(steps: int | None, seconds: float) -> list[dict]:
     rows = []
-    for n in (20_000, 100_000, 400_000):
+    for n in (5_000, 20_000, 100_000, 400_000):
         for t in (1, 2):
             cmd = [sys.executable, os.path.abspath(__file__), "--particles", str(n), "--threads", str(t),
                    "--seconds", str(seconds)]
@@ -307,7 +309,7 @@ def main(argv=None) -> None:
     ap.add_argument("--steps", type=int, default=None, help="steady steps (default: as many as fit in --seconds)")
     ap.add_argument("--seconds", type=float, default=20.0, help="target duration of the steady steps")
     ap.add_argument("--warmup", type=int, default=3)
-    ap.add_argument("--sweep", action="store_true", help="20k/100k/400k x 1/2 threads, fresh processes")
+    ap.add_argument("--sweep", action="store_true", help="5k/20k/100k/400k x 1/2 threads, fresh processes")
     ap.add_argument("--profile", action="store_true", help="CPU time per kernel over 10 steps (cProfile)")
     ap.add_argument("--neighbours", action="store_true", help="time the neighbour-list build only")
     a = ap.parse_args(argv)

@@ -583,6 +583,18 @@ def kinetic_and_momentum(m, v):
 
 
 @njit(cache=True)
+def all_finite(x, v, a, rho, e, p, s, c, damage):
+    """True when every entry of the state arrays is finite (one serial pass, no temporaries:
+    the coupled loop calls it every step). x, v, a (N, 2); rho, e, p, c, damage (N,); s (N, 4)."""
+    acc = 0.0
+    for i in range(x.shape[0]):
+        # a sum of finite numbers this size stays finite; any inf or nan makes it non-finite
+        acc += (x[i, 0] + x[i, 1] + v[i, 0] + v[i, 1] + a[i, 0] + a[i, 1] + rho[i] + e[i]
+                + p[i] + s[i, 0] + s[i, 1] + s[i, 2] + s[i, 3] + c[i] + damage[i]) * 0.0
+    return acc == 0.0
+
+
+@njit(cache=True)
 def _sigma_dot_d(s, p, d, i):
     """sigma : d for particle i [Pa/s] (sigma = s - p I; rz counted twice)."""
     return ((s[i, 0] - p[i]) * d[i, 0] + (s[i, 1] - p[i]) * d[i, 1]

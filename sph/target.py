@@ -386,6 +386,8 @@ class Target:
     def check_finite(self) -> str | None:
         """None if every field is finite, else a message naming the first bad particle and field."""
         st = self.state
+        if rates.all_finite(st.x, st.v, st.a, st.rho, st.e, st.p, st.s, st.c, st.damage):
+            return None
         bad_i = None
         bad = []
         for name in ("x", "v", "a", "rho", "e", "p", "s", "c", "damage"):
