@@ -75,6 +75,10 @@ def _scalar(values: Any) -> np.ndarray:
     return a if a.ndim == 1 else np.linalg.norm(a.reshape(len(a), -1), axis=1)
 
 
+#: Squares are drawn this much larger than the particle spacing (see render_frame).
+GLYPH_OVERLAP = 1.2
+
+
 def _spacing(xy: np.ndarray) -> np.ndarray:
     """Per-particle square size [m]: the distance to the third-nearest neighbour.
 
@@ -112,6 +116,10 @@ def render_frame(vtu_particles: str | Path, vtu_projectile: str | Path | None, f
         size = np.asarray(parts.point_data["dx0"], dtype=float) / MM
     else:
         size = _spacing(parts.points[:, :2]) / MM
+    # sqrt(area) under-sizes the stretched cells at lattice edges and level transitions, which
+    # showed as white lines that look like cracks; overlapping the squares by GLYPH_OVERLAP hides
+    # those (a real opening between particles is larger)
+    size = size * GLYPH_OVERLAP
     sides = (1.0, -1.0) if mirror else (1.0,)
     # plot coordinates: X = +-r [mm], Y = z [mm] (depth), viewed with Y pointing down
     pts = np.vstack([np.column_stack([s * rz[:, 0], rz[:, 1], np.zeros(len(rz))])

@@ -53,11 +53,10 @@ from .particles import GEOMETRIES, Particles
 TENSILE = ("none", "artificial_stress")
 VISCOSITY_SWITCHES = ("none", "balsara")
 
-SERIAL_BELOW = 20000
+SERIAL_BELOW = 2000
 """Targets with fewer particles run their loops on one thread (a parallel region costs more than
-the work, badly so when the cores are shared); the results are identical either way."""
-
-
+the work there); the results are identical either way. Measured (benchmarks/sph_step.py --sweep,
+free cores): 2 threads give 1.7x at 5k and 20k particles, so only tiny targets stay serial."""
 
 
 def _check(name: str, value: float, lo: float, hi: float | None = None, lo_open: bool = True) -> None:
