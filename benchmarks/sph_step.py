@@ -22,12 +22,12 @@ and integration (sph.target.Target.timings), bytes per particle (arrays and RSS)
 and as the LAST line one JSON object (particles, threads, steps, particle_steps_per_s, ...).
 ``--sweep`` runs each case in a fresh process and prints a table (and a JSON list last).
 
-Measured (2026-12-12, 2-core Xeon VM shared with other jobs; the calibration line tells how
-free the cores were): 100k particles, 2 threads, 1.02e6 particle-steps/s (98.5 ms/step: rates
-70 %, neighbours 11 % with a rebuild every 3 steps, integration 11 %, material 6 %), 709 B per
-particle in arrays; one thread, 73 ms/step in a quiet moment. When another job holds one core,
-2 threads fall to 5-8e5 (parallel regions wait for the busy core). Cost: ~30 s per run,
-``--sweep`` ~3 min.
+Measured (2026-12-12, 2-core virtual machine, shared; the calibration line tells how free the
+cores were): 100k particles, 2 threads, 1.6-2.5e6 particle-steps/s in six runs (median 1.9e6;
+49-62 ms/step: rates ~78 %, neighbours ~9 % with a rebuild every ~3 steps, integration ~9 %,
+material ~2 %), 741 B per particle in arrays at every size; 1 thread 1.1-1.4e6 from 5k to 400k.
+The README's performance section has the --sweep table and what limits the step. Cost: ~30 s
+per run, ``--sweep`` ~4 min.
 """
 
 from __future__ import annotations
