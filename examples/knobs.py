@@ -9,7 +9,8 @@ Question
     (cfl 0.3, balsara, contact thickness 0.25, rigid).
 
 Command
-    ``.venv/bin/python examples/knobs.py [--workers 2]``
+    ``.venv/bin/python examples/knobs.py [--workers 2] [--dx 0.004]`` (``--dx 0.002``: the same
+    knobs at 2 mm, into ``runs/issue5/knob_<name>_dx2/``; base case the paper sweep's run)
     (``--smoke``: two knobs at 4 mm, 50 us, in a temporary directory).
 
     One sweep per knob value into ``runs/issue5/knob_<name>/``; the base case is the 4 mm run
@@ -29,7 +30,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -49,33 +50,40 @@ DX = 0.004
 OVERRIDES = {"output.frames": 0, "output.render": False, "numerics.threads": 1}
 
 
+def knob_dir(name: str, dx: float = DX, root: Path = RUNS) -> Path:
+    """``root/knob_cfl0.2`` at 4 mm, ``root/knob_cfl0.2_dx2`` at 2 mm."""
+    return Path(root) / (name if abs(dx - DX) < 1e-12 else f"{name}_dx{dx * 1e3:g}")
+
+
 def run(knobs: dict[str, tuple[str, str, dict[str, Any]]] = KNOBS, root: Path = RUNS,
-        workers: int = 2, overrides: dict[str, Any] | None = None) -> None:
-    """One 670 m/s, 4 mm case per knob value, into ``root/<knob dir>/``."""
+        workers: int = 2, overrides: dict[str, Any] | None = None, dx: float = DX) -> None:
+    """One 670 m/s case at ``dx`` [m] per knob value, into :func:`knob_dir`."""
     from coupling.sweep import sweep
 
     for name, (_, _, extra) in knobs.items():
-        sweep("forrestal", [670.0], dxs=[DX], models=["rigid"], out_dir=Path(root) / name,
+        sweep("forrestal", [670.0], dxs=[dx], models=["rigid"], out_dir=knob_dir(name, dx, root),
               workers=workers, overrides={**OVERRIDES, **(overrides or {}), **extra})
 
 
-def table(base_dir: Path, knobs: dict[str, tuple[str, str, dict[str, Any]]] = KNOBS,
-          root: Path = RUNS, extra_rows: dict[str, tuple[str, str, Path, str]] | None = None
-          ) -> list[dict[str, Any]]:
+def table(base_dir: Path | Sequence[Path], knobs: dict[str, tuple[str, str, dict[str, Any]]] = KNOBS,
+          root: Path = RUNS, extra_rows: dict[str, tuple[str, str, Path, str]] | None = None,
+          dx: float = DX) -> list[dict[str, Any]]:
     """Rows: knob, value, depth [m], error against Forrestal, steps, wall [s], and the ratios
-    of depth and wall time to the base case (the 670 m/s run at :data:`DX` in ``base_dir``).
+    of depth and wall time to the base case (the 670 m/s run at ``dx`` [m] in ``base_dir``, or
+    in the first of several that has it).
     ``extra_rows``: ``{key: (knob, value, sweep dir, case name)}`` for runs of other studies."""
     def pick(d: Path, case: str | None = None) -> dict[str, Any] | None:
-        rows = [r for r in depth_table(d) if abs(r["dx"] - DX) < 1e-9
+        rows = [r for r in depth_table(d) if abs(r["dx"] - dx) < 1e-9
                 and abs(r["velocity"] - 670.0) < 1e-6 and (case is None or r["case"] == case)]
         return rows[0] if rows else None
 
-    base = pick(base_dir)
+    bases = [base_dir] if isinstance(base_dir, (str, Path)) else list(base_dir)
+    base = next((b for b in (pick(Path(d)) for d in bases) if b is not None), None)
     if base is None:
         return []
     out = [{"knob": "base (defaults)", "value": "cfl 0.3, balsara, 0.25, rigid", **base}]
     for name, (knob, value, _) in knobs.items():
-        r = pick(Path(root) / name)
+        r = pick(knob_dir(name, dx, root))
         if r is not None:
             out.append({"knob": knob, "value": value, **r})
     for knob, value, d, case in (extra_rows or {}).values():
@@ -101,6 +109,7 @@ def markdown(rows) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--dx", type=float, default=DX, help="spacing of every case [m]")
     parser.add_argument("--plot-only", action="store_true",
                         help="do not run anything: tables and figures from the finished cases")
     parser.add_argument("--smoke", action="store_true")
@@ -112,15 +121,21 @@ def main(argv: list[str] | None = None) -> int:
         run({"base": ("", "", {}), **knobs}, root=root, workers=1, overrides=SMOKE)
         rows = table(root / "base", knobs, root=root)
     else:
+        from coupling.sweep import case_name
         from examples.convergence import run as run_convergence
+        from examples.paper_sweep import sweep_dir
+        from examples.rigid_vs_elastic import sweep_dir as rve_dir
 
+        bases = [RUNS / "conv_graded", sweep_dir(args.dx)]
         if not args.plot_only:
-            run_convergence(graded=(DX,), uniform=(), workers=args.workers)
-            run(workers=args.workers)
-        rve = RUNS / "rve_dx4"
-        rows = table(RUNS / "conv_graded", extra_rows={
-            "rigid": ("projectile (mesh 2 mm)", "rigid", rve, "v0670_dx0.004_rigid"),
-            "elastic": ("projectile (mesh 2 mm)", "elastic", rve, "v0670_dx0.004_elastic")})
+            if not any(depth_table(b) and any(abs(r["dx"] - args.dx) < 1e-9 for r in depth_table(b))
+                       for b in bases):
+                run_convergence(graded=(args.dx,), uniform=(), workers=args.workers)
+            run(workers=args.workers, dx=args.dx)
+        rve = rve_dir(args.dx)
+        rows = table(bases, dx=args.dx, extra_rows={
+            m: ("projectile (mesh 2 mm)", m, rve, case_name(670.0, args.dx, m))
+            for m in ("rigid", "elastic")})
     print(markdown(rows))
     print(f"{time.perf_counter() - t0:.1f} s; {note0} at the start, {machine_note()} at the end")
     return 0
