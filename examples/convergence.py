@@ -42,6 +42,9 @@ from examples.paper_sweep import depth_table
 GRADED_DX = (0.004, 0.003, 0.001)
 #: Uniform spacings [m] (finer ones cost too much on two cores: 2 mm is ~26k particles).
 UNIFORM_DX = (0.004, 0.003)
+#: Below this fitted order the three-point Richardson limit is not quoted (it extrapolates far
+#: beyond the data when the increments barely shrink).
+MIN_ORDER = 0.5
 OVERRIDES = {"output.frames": 0, "output.render": False, "numerics.threads": 1}
 FIGURES = Path(__file__).resolve().parent.parent / "docs" / "figures"
 
@@ -190,9 +193,13 @@ def main(argv: list[str] | None = None) -> int:
         try:
             p, d0 = richardson([r["dx"] for r in three], [r["depth"] for r in three])
             spacings = ", ".join(f"{r['dx'] * 1e3:g}" for r in three)
-            print(f"Richardson through {spacings} mm: order "
-                  f"{p:.2f}, limit {d0 * 1e3:.1f} mm ({100 * (d0 / three[0]['reference'] - 1):+.1f} % "
-                  "against Forrestal)")
+            if p < MIN_ORDER:
+                print(f"Richardson through {spacings} mm: order {p:.2f} < {MIN_ORDER}: the "
+                      "increments do not shrink with dx (not in the asymptotic range), no limit "
+                      "is quoted")
+            else:
+                print(f"Richardson through {spacings} mm: order {p:.2f}, limit {d0 * 1e3:.1f} mm "
+                      f"({100 * (d0 / three[0]['reference'] - 1):+.1f} % against Forrestal)")
         except ValueError as exc:
             print(f"no Richardson estimate: {exc}")
     print(plot(rows, figures / "pareto_670.png"))
