@@ -98,7 +98,7 @@ def test_artificial_stress_effect_on_the_coarse_plate():
     (measured 0.263 s -> 0.286 s at dx = 4 mm, 0.278 s -> 0.293 s at 2 mm). It stays stable and
     within 15 % of the thin-plate value. The work of its forces is booked as internal energy
     (sph.rates._pair's de_as): the total energy is kept as well as without it (measured at
-    1.15 T: -4.3e-4 with and without; +4.5e-3 with it before the booking)."""
+    1.25 T: -6.7e-4 with it, -1.0e-3 without; +7.5e-2 with it before the booking)."""
     t_ref = thin_plate_period()
     tgt, t, y, v, e0 = plate_run(4e-3, 1.25 * t_ref)
     plain, _ = measured_period(t, y, v)
