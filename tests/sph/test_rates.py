@@ -120,3 +120,47 @@ def test_viscosity_dissipates():
     power = float(np.sum(parts.m * np.einsum("ij,ij->i", a_visc, parts.v)))
     assert power < 0.0
     assert power == pytest.approx(-float(np.sum(parts.m * heat)), rel=1e-10)
+
+
+def test_reductions_match_numpy_and_are_serial():
+    """weighted_sum and kinetic_and_momentum (the step's energy and momentum sums, kept out of
+    numpy's BLAS-threaded dot) equal numpy's values to round-off and are repeatable bit for bit."""
+    from sph import rates
+
+    rng = np.random.default_rng(3)
+    m = rng.uniform(1e-4, 1e-2, 50_001)
+    e = rng.normal(0.0, 1e3, m.size)
+    v = rng.normal(0.0, 300.0, (m.size, 2))
+    assert rates.weighted_sum(m, e) == pytest.approx(float(np.dot(m, e)), rel=1e-12)
+    ke, pr, pz = rates.kinetic_and_momentum(m, v)
+    assert ke == pytest.approx(0.5 * float(np.dot(m, (v * v).sum(axis=1))), rel=1e-12)
+    assert (pr, pz) == pytest.approx(tuple(m @ v), rel=1e-11)
+    assert rates.kinetic_and_momentum(m, v) == (ke, pr, pz)
+
+
+def test_subnormal_tails_are_flushed():
+    """Velocities below V_FLUSH (kick-drift) and stresses below S_FLUSH (material update) are
+    stored as exactly 0, so the subnormal tail ahead of a wave never reaches the pair loops;
+    values above the floors are untouched."""
+    from sph import rates
+    from sph.materials import update_material
+
+    n = 4
+    x = np.column_stack([np.full(n, 0.01), np.zeros(n)])
+    v = np.array([[1e-31, -1e-31], [1e-29, 5e-320], [2.0, -3.0], [0.0, 0.0]])
+    a = np.zeros((n, 2))
+    s = np.zeros((n, 4))
+    rates.kick_drift_loop(x, v, a, 1e-9, np.zeros(n, bool), True, False, np.inf, s)
+    assert v[0, 0] == 0.0 and v[0, 1] == 0.0 and v[1, 1] == 0.0
+    assert v[1, 0] == 1e-29 and v[2, 0] == 2.0 and v[2, 1] == -3.0
+
+    mat = paper_elastic()
+    rho = np.full(n, mat.rho0)
+    rho[3] = mat.rho0 * (1.0 + 1e-6)
+    s = np.array([[1e-21, -1e-21, 0.0, 5e-22], [1e-19, 0.0, 0.0, 0.0], [0.0] * 4, [0.0] * 4])
+    p = np.zeros(n)
+    d = np.zeros((n, 4))
+    update_material(mat.kind, mat.to_array(), 1e-9, rho, np.zeros(n), d, np.zeros(n), s, p,
+                    np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
+    assert np.all(s[0] == 0.0) and s[1, 0] == pytest.approx(1e-19)
+    assert p[3] == pytest.approx(mat.bulk_modulus * 1e-6, rel=1e-6)
