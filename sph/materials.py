@@ -408,6 +408,16 @@ def material_from_dict(d: dict):
 
 
 # ----------------------------------------------------------------------------- kernel
+@njit(cache=True, inline="always")
+def _store_stress(s, p, i, s0, s1, s2, s3, pi):
+    """Row i of the deviator s (N, 4) and pressure p (N,) [Pa], values below S_FLUSH as 0."""
+    s[i, 0] = flush(s0, S_FLUSH)
+    s[i, 1] = flush(s1, S_FLUSH)
+    s[i, 2] = flush(s2, S_FLUSH)
+    s[i, 3] = flush(s3, S_FLUSH)
+    p[i] = flush(pi, S_FLUSH)
+
+
 @njit(parallel=True, cache=True)
 def update_material(kind, params, dt, rho, e, d, w, s, p, damage, eps_p, mu_max, c, dwp):
     """Constitutive update of all particles for one step (the stepper calls it after the kinematics).
@@ -437,11 +447,7 @@ def update_material(kind, params, dt, rho, e, d, w, s, p, damage, eps_p, mu_max,
             (s0, s1, s2, s3, pi, di, epi, mmi, ci, wpi) = hjc_point(
                 params, dt, rho[i], d[i, 0], d[i, 1], d[i, 2], d[i, 3], w[i],
                 s[i, 0], s[i, 1], s[i, 2], s[i, 3], damage[i], eps_p[i], mu_max[i])
-            s[i, 0] = flush(s0, S_FLUSH)
-            s[i, 1] = flush(s1, S_FLUSH)
-            s[i, 2] = flush(s2, S_FLUSH)
-            s[i, 3] = flush(s3, S_FLUSH)
-            p[i] = flush(pi, S_FLUSH)
+            _store_stress(s, p, i, s0, s1, s2, s3, pi)
             c[i] = ci
             damage[i] = di
             eps_p[i] = epi
@@ -453,11 +459,7 @@ def update_material(kind, params, dt, rho, e, d, w, s, p, damage, eps_p, mu_max,
             (s0, s1, s2, s3, pi, ci, depi, wpi) = von_mises_point(
                 g, k, rho0, y, dt, rho[i], d[i, 0], d[i, 1], d[i, 2], d[i, 3],
                 w[i], s[i, 0], s[i, 1], s[i, 2], s[i, 3])
-            s[i, 0] = flush(s0, S_FLUSH)
-            s[i, 1] = flush(s1, S_FLUSH)
-            s[i, 2] = flush(s2, S_FLUSH)
-            s[i, 3] = flush(s3, S_FLUSH)
-            p[i] = flush(pi, S_FLUSH)
+            _store_stress(s, p, i, s0, s1, s2, s3, pi)
             c[i] = ci
             eps_p[i] += depi
             dwp[i] = wpi
@@ -469,11 +471,7 @@ def update_material(kind, params, dt, rho, e, d, w, s, p, damage, eps_p, mu_max,
             (s0, s1, s2, s3, pi, ci) = elastic_point(
                 g, k, rho0, dt, rho[i], d[i, 0], d[i, 1], d[i, 2], d[i, 3], w[i],
                 s[i, 0], s[i, 1], s[i, 2], s[i, 3])
-            s[i, 0] = flush(s0, S_FLUSH)
-            s[i, 1] = flush(s1, S_FLUSH)
-            s[i, 2] = flush(s2, S_FLUSH)
-            s[i, 3] = flush(s3, S_FLUSH)
-            p[i] = flush(pi, S_FLUSH)
+            _store_stress(s, p, i, s0, s1, s2, s3, pi)
             c[i] = ci
             dwp[i] = 0.0
             mu = rho[i] / rho0 - 1.0
