@@ -14,8 +14,8 @@ Command
 
     The 2 and 1.5 mm graded runs are the 670 m/s cases of ``examples/paper_sweep.py``
     (``runs/issue5/paper_dx2/``, ``paper_dx1.5/``, which also write frames; frame output is a
-    small part of their wall time); the other spacings are sweeps into ``runs/issue5/conv_graded/`` and
-    ``runs/issue5/conv_uniform/``, one numba thread per case. Finished cases are skipped.
+    small part of their wall time); the other spacings are sweeps into
+    ``runs/issue5/conv_graded/`` and ``runs/issue5/conv_uniform/``, one numba thread per case. Finished cases are skipped.
 
 Cost measured: see docs/results.md.
 

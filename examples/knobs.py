@@ -65,8 +65,9 @@ def run(knobs: dict[str, tuple[str, str, dict[str, Any]]] = KNOBS, root: Path = 
               workers=workers, overrides={**OVERRIDES, **(overrides or {}), **extra})
 
 
-def table(base_dir: Path | Sequence[Path], knobs: dict[str, tuple[str, str, dict[str, Any]]] = KNOBS,
-          root: Path = RUNS, extra_rows: dict[str, tuple[str, str, Path, str]] | None = None,
+def table(base_dir: Path | Sequence[Path],
+          knobs: dict[str, tuple[str, str, dict[str, Any]]] = KNOBS, root: Path = RUNS,
+          extra_rows: dict[str, tuple[str, str, Path, str]] | None = None,
           dx: float = DX) -> list[dict[str, Any]]:
     """Rows: knob, value, depth [m], error against Forrestal, steps, wall [s], and the ratios
     of depth and wall time to the base case (the 670 m/s run at ``dx`` [m] in ``base_dir``, or

@@ -412,8 +412,8 @@ class Target:
     def get_state(self) -> dict:
         """Everything the next step reads, as copies (exact, bit-identical continuation)."""
         d = {f"p_{k}": np.array(v, copy=True) for k, v in self.state._asdict().items()}
-        d.update(devis=self.devis.copy(), deas=self.deas.copy(), mumax=self.mumax.copy(), wp=self.wp.copy(),
-                 avis=self._avis.copy(),
+        d.update(devis=self.devis.copy(), deas=self.deas.copy(), mumax=self.mumax.copy(),
+                 wp=self.wp.copy(), avis=self._avis.copy(),
                  cm=self._cm.copy(), d=self._d.copy(), w=self._w.copy(),
                  viscous_work=np.array(self._viscous_work), t=np.array(self.t),
                  n_steps=np.array(self.n_steps), fixed=self.fixed.copy())
