@@ -38,6 +38,21 @@ SMOKE = {"target.dx": 0.004, "numerics.end_time": 5e-5, "output.frames": 0,
          "output.render": False, "numerics.threads": 1, "output.checkpoint_every": 0}
 
 
+def study_parser(doc: str):
+    """The argument parser every study script starts from: its description (the first line of
+    ``doc``) and the options they all take: ``--workers`` (sweep workers, default 2),
+    ``--plot-only`` and ``--smoke``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=doc.split("\n")[0])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--plot-only", action="store_true",
+                        help="do not run anything: tables and figures from the finished cases")
+    parser.add_argument("--smoke", action="store_true",
+                        help="a tiny version in a temporary directory (seconds)")
+    return parser
+
+
 def machine_note() -> str:
     """``"2 cores, load 2.31/2.40/2.30"`` (os.getloadavg over 1, 5, 15 min)."""
     la = os.getloadavg()

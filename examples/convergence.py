@@ -25,7 +25,6 @@ Output files
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 import time
@@ -35,7 +34,7 @@ from typing import Any, Sequence
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from examples.common import RUNS, SMOKE, machine_note, save_figure
+from examples.common import RUNS, SMOKE, machine_note, save_figure, study_parser
 from examples.paper_sweep import depth_table
 
 #: Graded spacings of the study [m] (2 and 1.5 mm come from the paper sweeps).
@@ -162,12 +161,8 @@ def plot(rows: Sequence[dict[str, Any]], png: Path) -> Path:
 def main(argv: list[str] | None = None) -> int:
     from examples.paper_sweep import sweep_dir
 
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--workers", type=int, default=2)
+    parser = study_parser(__doc__)
     parser.add_argument("--figures", type=Path, default=FIGURES)
-    parser.add_argument("--plot-only", action="store_true",
-                        help="do not run anything: tables and figures from the finished cases")
-    parser.add_argument("--smoke", action="store_true")
     args = parser.parse_args(argv)
     t0, note0 = time.perf_counter(), machine_note()
     if args.smoke:

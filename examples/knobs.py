@@ -25,7 +25,6 @@ Output files
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 import time
@@ -35,7 +34,7 @@ from typing import Any, Sequence
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from examples.common import RUNS, SMOKE, machine_note
+from examples.common import RUNS, SMOKE, machine_note, study_parser
 from examples.paper_sweep import depth_table
 
 #: knob directory name -> (knob, value shown, scene overrides)
@@ -108,12 +107,8 @@ def markdown(rows) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--workers", type=int, default=2)
+    parser = study_parser(__doc__)
     parser.add_argument("--dx", type=float, default=DX, help="spacing of every case [m]")
-    parser.add_argument("--plot-only", action="store_true",
-                        help="do not run anything: tables and figures from the finished cases")
-    parser.add_argument("--smoke", action="store_true")
     args = parser.parse_args(argv)
     t0, note0 = time.perf_counter(), machine_note()
     if args.smoke:

@@ -28,7 +28,6 @@ Output files
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import tempfile
@@ -42,7 +41,7 @@ if __package__ in (None, ""):                       # ``python examples/paper_sw
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from examples.common import (RUNS, SMOKE, case_summaries, history, machine_note, reference_depth,
-                             save_figure)
+                             save_figure, study_parser)
 
 #: The striking velocities of Song & Cai (2003) / Forrestal et al. (1996) [m/s].
 VELOCITIES = (371.0, 590.0, 670.0, 722.0, 1126.0)
@@ -172,16 +171,12 @@ def plot_fig6(series: dict[str, list[dict[str, Any]]], png: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = study_parser(__doc__)
     parser.add_argument("--dx", type=float, default=PRODUCTION_DX, help="finest spacing [m]")
-    parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--figures", type=Path, default=FIGURES)
     parser.add_argument("--also", type=float, nargs="*", default=[0.002, 0.003],
                         help="other spacings [m] whose finished cases (runs/issue5/paper_dx<mm>/) "
                              "Fig. 6 also shows; not run here (run them with --dx)")
-    parser.add_argument("--plot-only", action="store_true",
-                        help="do not run anything: tables and figures from the finished cases")
-    parser.add_argument("--smoke", action="store_true", help="tiny version (4 mm, 50 us)")
     args = parser.parse_args(argv)
 
     t0, note0 = time.perf_counter(), machine_note()

@@ -32,7 +32,6 @@ Output files
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 import time
@@ -45,7 +44,7 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from examples.common import (RUNS, SMOKE, case_summaries, history, machine_note, reference_depth,
-                             save_figure)
+                             save_figure, study_parser)
 
 VELOCITIES = (371.0, 670.0, 1126.0)
 #: Yield stress of the Forrestal projectiles' 4340 steel (Rc 45), about [Pa].
@@ -220,16 +219,12 @@ def plot(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path, window: float
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = study_parser(__doc__)
     parser.add_argument("--dx", type=float, default=0.003)
-    parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--figures", type=Path, default=FIGURES)
     parser.add_argument("--damping", type=float, default=None,
                         help="also run the elastic body with this stiffness damping [s] "
                              "(at --dx, 670 and 1126 m/s) and print the comparison")
-    parser.add_argument("--plot-only", action="store_true",
-                        help="do not run anything: tables and figures from the finished cases")
-    parser.add_argument("--smoke", action="store_true")
     args = parser.parse_args(argv)
     t0, note0 = time.perf_counter(), machine_note()
     if args.damping is not None and not args.smoke:

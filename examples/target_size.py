@@ -23,7 +23,6 @@ Output files
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 import time
@@ -33,7 +32,7 @@ from typing import Any, Sequence
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from examples.common import RUNS, SMOKE, machine_note
+from examples.common import RUNS, SMOKE, machine_note, study_parser
 from examples.paper_sweep import depth_table
 
 #: velocity [m/s] -> (the big target's overrides, its sweep directory name, spacings [m])
@@ -122,16 +121,12 @@ def markdown(rows) -> str:
 def main(argv: list[str] | None = None) -> int:
     from examples.paper_sweep import sweep_dir
 
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--workers", type=int, default=2)
+    parser = study_parser(__doc__)
     parser.add_argument("--velocities", type=float, nargs="*", default=sorted(BIG))
     parser.add_argument("--wide2", action="store_true",
                         help="also the five shots at 2 mm with twice the auto radius (WIDE2)")
     parser.add_argument("--wide15", action="store_true",
                         help="also 670 and 722 m/s at 1.5 mm in those wide targets (WIDE15)")
-    parser.add_argument("--plot-only", action="store_true",
-                        help="do not run anything: tables and figures from the finished cases")
-    parser.add_argument("--smoke", action="store_true")
     args = parser.parse_args(argv)
     t0, note0 = time.perf_counter(), machine_note()
     if args.smoke:
