@@ -116,14 +116,17 @@ class Scene:
                                      self.projectile.diameter, self.projectile.crh, rho, fc))
 
     def is_resolved(self) -> bool:
-        """True when no value is ``"auto"``."""
+        """True when no value is ``"auto"`` and no material constant is left to the fc rules."""
         t = self.target
+        if isinstance(t.material, MaterialSpec) and t.material.is_derived():
+            return False
         return AUTO not in (t.radius, t.thickness, t.grading, t.core_radius, t.core_depth,
                             self.numerics.end_time, self.numerics.friction_v_reg)
 
     def resolved(self) -> "Scene":
         """A copy with every ``"auto"`` filled in by the sizing rules of :mod:`coupling.sizing`
-        (explicit values kept), validated again."""
+        and every HJC constant an fc-only material derives written out (``sph.concrete``;
+        explicit values kept), validated again."""
         return resolve(self)
 
     # -- serialisation ------------------------------------------------------------------------

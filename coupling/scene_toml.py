@@ -28,16 +28,6 @@ from .sections import (AUTO, SECTIONS, TOP_KEYS, MaterialSpec, check_range, mate
                        range_text, sph_materials)
 from .units import parse_quantity
 
-#: Dimensions of inline material parameters given as strings with units (others: dimensionless).
-_MATERIAL_DIMENSIONS = {
-    "rho0": "density", "rho": "density", "density": "density",
-    "fc": "stress", "G": "stress", "T": "stress", "p_crush": "stress", "p_lock": "stress",
-    "K1": "stress", "K2": "stress", "K3": "stress", "K": "stress", "E": "stress",
-    "yield_stress": "stress", "sigma_y": "stress", "Y": "stress", "Y0": "stress",
-}
-_MATERIAL_KINDS = ("hjc", "elastic", "von_mises")
-
-
 # --------------------------------------------------------------------------------------------
 # reading
 # --------------------------------------------------------------------------------------------
@@ -154,6 +144,11 @@ def _parse_value(key: str, value: Any, meta: Mapping[str, Any]) -> Any:
 
 
 def _parse_material(key: str, value: Any) -> str | MaterialSpec:
+    """A preset name or an inline table (:class:`MaterialSpec`). The kinds, each parameter's
+    dimension and range come from the sph material classes (``sph.materials.MATERIALS`` and
+    ``field_meta``); a quantity with units is converted and range-checked here (the message shows
+    it as written), then sph validates the whole set."""
+    kinds = tuple(sph_materials.MATERIALS)
     if isinstance(value, str):
         presets = sorted(sph_materials.PRESETS)
         if value not in presets:
@@ -162,28 +157,32 @@ def _parse_material(key: str, value: Any) -> str | MaterialSpec:
         return value
     if not isinstance(value, Mapping):
         raise SceneError(f"{key} = {value!r} is neither a preset name nor a table with kind = "
-                         f"{' | '.join(repr(k) for k in _MATERIAL_KINDS)} (or preset = <name>)")
+                         f"{' | '.join(repr(k) for k in kinds)} (or preset = <name>)")
     kind, preset = value.get("kind", ""), value.get("preset", "")
     if preset:
         if "kind" in value:
             raise SceneError(f"{key}: give either kind (all parameters) or preset (overrides), "
                              "not both")
         _parse_material(f"{key}.preset", preset)
-    elif kind not in _MATERIAL_KINDS:
+    elif not isinstance(kind, str) or kind not in kinds:
         raise SceneError(f"{key}.kind = {kind!r} is not allowed: choose one of "
-                         f"{', '.join(repr(k) for k in _MATERIAL_KINDS)} (or give preset = <name>)")
+                         f"{', '.join(repr(k) for k in kinds)} (or give preset = <name>)")
+    field_meta = sph_materials.field_meta(dict(value))
     params = []
     for name, raw in value.items():
         if name in ("kind", "preset"):
             continue
         sub = f"{key}.{name}"
-        if isinstance(raw, bool):
-            params.append((name, raw))
+        meta = field_meta.get(name)
+        if isinstance(raw, bool) or (meta is not None and meta["kind"] == "bool"):
+            params.append((name, raw))          # sph says "must be true or false"
             continue
         if not isinstance(raw, (int, float, str)):
             raise SceneError(f"{sub} = {raw!r} is not a number")
-        params.append((name, parse_quantity(raw, _MATERIAL_DIMENSIONS.get(name, "dimensionless"),
-                                            sub)))
+        number = parse_quantity(raw, meta["dim"] if meta else "dimensionless", sub)
+        if meta is not None:
+            check_range(sub, number, meta, shown=raw if isinstance(raw, str) else None)
+        params.append((name, number))
     spec = MaterialSpec(kind=kind, preset=preset, params=tuple(params))
     material_object(spec)          # sph validates the parameters
     return spec

@@ -20,6 +20,7 @@ from fem import MODELS
 from fem.johnson_cook import PRESETS as JC_PRESETS
 from meshes import NOSE_SHAPES, OgiveParams
 from sph import materials as sph_materials
+from sph.concrete import derived_names
 
 from .errors import SceneError
 from .units import MPa
@@ -35,7 +36,7 @@ DEFAULT_DX = 0.002
 FALLBACK_FC = 14e6
 
 _SI = {"length": "m", "mass": "kg", "time": "s", "velocity": "m/s", "stress": "Pa",
-       "density": "kg/m^3", "angle": "rad", "dimensionless": ""}
+       "density": "kg/m^3", "angle": "rad", "strain_rate": "1/s", "dimensionless": ""}
 
 
 # --------------------------------------------------------------------------------------------
@@ -55,10 +56,13 @@ def _key(default: Any, kind: str = "float", dim: str = "dimensionless", lo: floa
 class MaterialSpec:
     """An inline target material table ``[target.material]`` (SI values).
 
-    Either ``kind = "hjc"|"elastic"|"von_mises"`` with all of that material's parameters, or
-    ``preset = "<name>"`` with the parameters that override the preset's. ``params`` is a tuple of
-    ``(name, value)`` pairs in the file's order (frozen and hashable); :meth:`as_dict` gives the
-    table as written to TOML; :meth:`sph_dict` the dict for ``sph.materials.material_from_dict``.
+    Either ``kind = "<kind>"`` (a kind of ``sph.materials.MATERIALS``: ``"hjc"``, ``"elastic"``,
+    ``"von_mises"``) with all of that material's parameters, or ``kind = "hjc"`` with ``fc`` and
+    ``rho0`` and any constants to override (the others derived from fc and rho0 by the rules of
+    ``sph.concrete``, filled in by :meth:`resolved`), or ``preset = "<name>"`` with the
+    parameters that override the preset's. ``params`` is a tuple of ``(name, value)`` pairs in
+    the file's order (frozen and hashable); :meth:`as_dict` gives the table as written to TOML,
+    which is also the dict of ``sph.materials.material_from_dict``.
     """
 
     kind: str = ""
@@ -70,10 +74,18 @@ class MaterialSpec:
         head = {"preset": self.preset} if self.preset else {"kind": self.kind}
         return {**head, **dict(self.params)}
 
-    def sph_dict(self) -> dict[str, Any]:
-        """``{"model": kind, **params}`` or ``{"preset": preset, **params}`` (sph's spelling)."""
-        head = {"preset": self.preset} if self.preset else {"model": self.kind}
-        return {**head, **dict(self.params)}
+    def is_derived(self) -> bool:
+        """True for an HJC table that leaves constants to the fc rules (``sph.concrete``)."""
+        return not self.preset and self.kind == "hjc" and bool(derived_names(self.as_dict()))
+
+    def resolved(self) -> "MaterialSpec":
+        """This table with every constant the fc rules derive written out (SI), so that the
+        resolved scene repeats the run exactly; other tables unchanged."""
+        if not self.is_derived():
+            return self
+        full = material_object(self).to_dict()
+        kind = full.pop("kind")
+        return MaterialSpec(kind=kind, params=tuple(full.items()))
 
 
 @dataclass(frozen=True)
@@ -171,9 +183,9 @@ class TargetSpec:
         HJC: its rho0 and fc. von Mises: its yield stress as fc. Elastic: :data:`FALLBACK_FC`.
         """
         mat = self.material_params()
-        if mat.model == "hjc":
+        if mat.kind == "hjc":
             fc, how = mat.fc, "material fc"
-        elif mat.model == "von_mises":
+        elif mat.kind == "von_mises":
             fc, how = mat.yield_stress, "yield stress as fc"
         else:
             fc, how = FALLBACK_FC, f"fallback fc = {FALLBACK_FC / MPa:g} MPa"
@@ -273,13 +285,15 @@ def range_text(meta: Mapping[str, Any]) -> str:
 
 def check_range(key: str, value: float, meta: Mapping[str, Any], shown: Any = None) -> None:
     """Raise :class:`SceneError` naming ``key`` unless ``value`` (SI) is in the field's range;
-    ``shown`` is the value as the user wrote it (``"3 mm"``), if not ``value``."""
+    ``shown`` is the value as the user wrote it (``"3 mm"``), if not ``value``; an optional
+    ``meta["why"]`` says where the range comes from."""
     lo, hi = meta["lo"], meta["hi"]
     bad = (lo is not None and (value < lo or (meta["lo_open"] and value == lo))) or \
           (hi is not None and (value > hi or (meta["hi_open"] and value == hi)))
     if bad:
         shown = value if shown is None else shown
-        raise SceneError(f"{key} = {shown!r} is out of range: {range_text(meta)}"
+        why = f" ({meta['why']})" if meta.get("why") else ""
+        raise SceneError(f"{key} = {shown!r} is out of range: {range_text(meta)}{why}"
                          + (f" (= {value:g} {_SI[meta['dim']]})" if isinstance(shown, str) else ""))
 
 
@@ -295,7 +309,7 @@ def material_object(material: str | MaterialSpec):
     try:
         if isinstance(material, str):
             return sph_materials.PRESETS[material]()
-        return sph_materials.material_from_dict(material.sph_dict())
+        return sph_materials.material_from_dict(material.as_dict())
     except TypeError as exc:
         missing = re.search(r"missing \d+ required (?:positional |keyword-only )?arguments?: (.*)",
                             str(exc))

@@ -23,6 +23,9 @@ The rules (``P`` = Forrestal's depth at the striking velocity,
   slower final crawl and the rebound of the elastic projectile.
 - ``numerics.friction_v_reg = max(1e-3 v, 1 mm/s)``: the friction is regularised below a
   thousandth of the striking velocity (full Coulomb friction at any slip that matters).
+- ``target.material``: an HJC table with only fc and rho0 (and any overrides) gets every
+  constant the rules of ``sph.concrete`` derive written out (:meth:`MaterialSpec.resolved`), so
+  the resolved ``scene.toml`` repeats the run even if the rules change.
 
 Explicit values are kept (and validated, never clipped); the resolved scene is validated again,
 so an explicit core larger than an auto target is still reported, and a target of more than
@@ -100,7 +103,7 @@ def resolve(scene):
     out = replace(scene,
                   target=replace(t, radius=float(radius), thickness=float(thickness),
                                  core_radius=float(core_radius), core_depth=float(core_depth),
-                                 grading=int(grading)),
+                                 grading=int(grading), material=_resolved_material(t.material)),
                   numerics=replace(scene.numerics, end_time=float(end_time),
                                    friction_v_reg=float(v_reg)))
     for section, key in (("target", "radius"), ("target", "thickness"),
@@ -116,6 +119,11 @@ def resolve(scene):
     validate_scene(out)
     check_particle_count(out.target)
     return out
+
+
+def _resolved_material(material):
+    """A preset name as it is, an inline table with its derived constants written out."""
+    return material if isinstance(material, str) else material.resolved()
 
 
 def _auto_levels(radius: float, thickness: float, core_radius: float, dx: float) -> int:

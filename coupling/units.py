@@ -61,6 +61,7 @@ UNITS: dict[str, dict[str, float]] = {
     "energy": {"J": J, "kJ": kJ},
     "force": {"N": N, "kN": kN},
     "angle": {"rad": rad, "deg": deg},
+    "strain_rate": {"1/s": 1.0, "1/ms": 1e3, "1/us": 1e6},
     "dimensionless": {"": 1.0},
 }
 

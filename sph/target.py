@@ -149,7 +149,7 @@ class Target:
     """SPH target: particles of one material with numerics and boundaries (docs/design.md).
 
     parts: Particles (mutated in place, available as ``target.state``); material: a material
-    dataclass of sph.materials (``.kind``, ``.to_array()``); numerics: SPHNumerics; boundary:
+    dataclass of sph.materials (``.code``, ``.to_array()``); numerics: SPHNumerics; boundary:
     Boundary; geometry: "axisymmetric" or "planar"; fixed: optional (N,) bool, particles held at
     rest (in addition to the rear row of ``rear="fixed"``); wall: optional wall particles
     (sph.wall) of a body in contact, ``(x (K, 2) [m], v (K, 2) [m/s], normal (K, 2), area (K,)
@@ -198,7 +198,7 @@ class Target:
                 raise ParameterError(f"fixed shape = {fixed.shape} is out of range: it must be ({n},)")
             mask |= fixed
         self.fixed = mask
-        self._kind = int(material.kind)
+        self._code = int(material.code)
         self._params = np.ascontiguousarray(material.to_array(), dtype=np.float64)
         self.nlist = NeighbourList(skin_factor=self.numerics.skin_factor)
         if wall is not None:
@@ -441,7 +441,7 @@ class Target:
             self.wall_heat += dt * wheat
         self.timings["integrate"] += time.perf_counter() - t0
         t0 = time.perf_counter()
-        update_material(self._kind, self._params, dt, st.rho, st.e, self._d, self._w, st.s,
+        update_material(self._code, self._params, dt, st.rho, st.e, self._d, self._w, st.s,
                         st.p, st.damage, st.eps_p, st.mu_max, st.c, self._dwp)
         self.timings["material"] += time.perf_counter() - t0
         t0 = time.perf_counter()

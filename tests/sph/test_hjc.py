@@ -289,7 +289,7 @@ def test_kernel_matches_independent_reference_on_random_states():
     out_s, p, dmg, eps_p, mm, c, dwp = (s.copy(), np.zeros(n), damage.copy(), np.zeros(n),
                                         mu_max.copy(), np.zeros(n), np.zeros(n))
     dt = 1e-7
-    m.update_material(mat.kind, mat.to_array(), dt, rho, np.zeros(n), d, w, out_s, p, dmg,
+    m.update_material(mat.code, mat.to_array(), dt, rho, np.zeros(n), d, w, out_s, p, dmg,
                       eps_p, mm, c, dwp)
     n_plastic = 0
     for i in range(n):

@@ -16,7 +16,7 @@ from sph.plasticity import j2, jaumann_rotate
 def test_song_cai_preset_constants_and_derived():
     mat = m.song_cai_2003()
     mat.validate()
-    assert mat.kind == m.HJC == 2
+    assert mat.code == m.HJC == 2 and mat.kind == "hjc"
     assert (mat.fc, mat.A, mat.B, mat.N, mat.C, mat.smax) == (14e6, 0.79, 1.60, 0.61, 0.007, 7.0)
     assert (mat.K1, mat.K2, mat.K3) == (17.4e9, 38.8e9, 29.8e9)
     assert mat.K_e == pytest.approx(16e9, rel=1e-12)
@@ -57,7 +57,7 @@ def test_to_array_layout():
     assert b.shape == (lay.N_ELASTIC,)
     assert b[lay.I_K] == pytest.approx(200e9 / (3 * 0.4)) and b[lay.I_G] == pytest.approx(200e9 / 2.6)
     vm = m.VonMisesParams(rho0=2700.0, E=70e9, nu=0.33, yield_stress=300e6)
-    assert vm.to_array()[lay.I_YIELD] == 300e6 and vm.kind == m.VON_MISES
+    assert vm.to_array()[lay.I_YIELD] == 300e6 and vm.code == m.VON_MISES and vm.kind == "von_mises"
     assert vm.sound_speed == pytest.approx(math.sqrt((vm.bulk_modulus + 4 * vm.shear_modulus / 3)
                                                      / 2700.0))
 
@@ -74,12 +74,12 @@ def test_dict_round_trip_and_overrides():
         m.material_from_dict({"preset": "song_cai_2003", "fcc": 20e6})
     with pytest.raises(ParameterError, match="preset = 'nope'"):
         m.material_from_dict({"preset": "nope"})
-    with pytest.raises(ParameterError, match="model = 'foo'"):
-        m.material_from_dict({"model": "foo"})
+    with pytest.raises(ParameterError, match="kind = 'foo'"):
+        m.material_from_dict({"kind": "foo"})
     with pytest.raises(ParameterError, match="ElasticParams is missing nu"):
-        m.material_from_dict({"model": "elastic", "rho0": 7850.0, "E": 2e11})
+        m.material_from_dict({"kind": "elastic", "rho0": 7850.0, "E": 2e11})
     with pytest.raises(ParameterError, match="E = 'stiff' is out of range"):
-        m.material_from_dict({"model": "elastic", "rho0": 7850.0, "E": "stiff", "nu": 0.3})
+        m.material_from_dict({"kind": "elastic", "rho0": 7850.0, "E": "stiff", "nu": 0.3})
     with pytest.raises(ParameterError, match="residual_strength = 'no'"):
         m.material_from_dict({"preset": "song_cai_2003", "residual_strength": "no"})
     off = m.material_from_dict({"preset": "song_cai_2003", "residual_strength": False})
@@ -201,11 +201,11 @@ def _random_inputs(n, seed=1):
     return mat, rho, d, w, s, damage, mu_max
 
 
-def _call(kind, prm, dt, rho, d, w, s, damage, mu_max):
+def _call(code, prm, dt, rho, d, w, s, damage, mu_max):
     n = rho.shape[0]
     out = dict(s=s.copy(), p=np.zeros(n), damage=damage.copy(), eps_p=np.zeros(n),
                mu_max=mu_max.copy(), c=np.zeros(n), dwp=np.zeros(n))
-    m.update_material(kind, prm, dt, rho, np.zeros(n), d, w, out["s"], out["p"], out["damage"],
+    m.update_material(code, prm, dt, rho, np.zeros(n), d, w, out["s"], out["p"], out["damage"],
                       out["eps_p"], out["mu_max"], out["c"], out["dwp"])
     return out
 
@@ -217,11 +217,11 @@ def test_kernel_thread_count_independent_and_matches_single_particle():
     n_threads = numba.get_num_threads()
     try:
         numba.set_num_threads(1)
-        one = _call(mat.kind, prm, 1e-7, rho, d, w, s, damage, mu_max)
-        one_vm = _call(vm.kind, vm.to_array(), 1e-7, rho, d, w, s, damage, mu_max)
+        one = _call(mat.code, prm, 1e-7, rho, d, w, s, damage, mu_max)
+        one_vm = _call(vm.code, vm.to_array(), 1e-7, rho, d, w, s, damage, mu_max)
         numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
-        two = _call(mat.kind, prm, 1e-7, rho, d, w, s, damage, mu_max)
-        two_vm = _call(vm.kind, vm.to_array(), 1e-7, rho, d, w, s, damage, mu_max)
+        two = _call(mat.code, prm, 1e-7, rho, d, w, s, damage, mu_max)
+        two_vm = _call(vm.code, vm.to_array(), 1e-7, rho, d, w, s, damage, mu_max)
     finally:
         numba.set_num_threads(n_threads)
     for key in one:
@@ -230,7 +230,7 @@ def test_kernel_thread_count_independent_and_matches_single_particle():
     assert np.any(one_vm["eps_p"] > 0) and np.all(one_vm["damage"] == damage)
     # row independence: particle 17 alone gives the same row
     i = 17
-    alone = _call(mat.kind, prm, 1e-7, rho[i:i + 1], d[i:i + 1], w[i:i + 1], s[i:i + 1],
+    alone = _call(mat.code, prm, 1e-7, rho[i:i + 1], d[i:i + 1], w[i:i + 1], s[i:i + 1],
                   damage[i:i + 1], mu_max[i:i + 1])
     for key in one:
         assert np.array_equal(one[key][i:i + 1], alone[key]), key

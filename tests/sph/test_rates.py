@@ -160,7 +160,7 @@ def test_subnormal_tails_are_flushed():
     s = np.array([[1e-21, -1e-21, 0.0, 5e-22], [1e-19, 0.0, 0.0, 0.0], [0.0] * 4, [0.0] * 4])
     p = np.zeros(n)
     d = np.zeros((n, 4))
-    update_material(mat.kind, mat.to_array(), 1e-9, rho, np.zeros(n), d, np.zeros(n), s, p,
+    update_material(mat.code, mat.to_array(), 1e-9, rho, np.zeros(n), d, np.zeros(n), s, p,
                     np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
     assert np.all(s[0] == 0.0) and s[1, 0] == pytest.approx(1e-19)
     assert p[3] == pytest.approx(mat.bulk_modulus * 1e-6, rel=1e-6)
