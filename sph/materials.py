@@ -128,10 +128,11 @@ def field_meta(d: dict) -> dict[str, dict]:
     material a scene dict describes (:func:`material_from_dict`'s forms), {} for an unknown kind
     or preset. For an HJC set derived from fc and rho0 those two carry the rules' input ranges
     (:data:`sph.concrete.INPUT_RANGES`)."""
+    preset, kind = d.get("preset"), d.get("kind")
     if "preset" in d:
-        cls = type(PRESETS[d["preset"]]()) if d["preset"] in PRESETS else None
+        cls = type(PRESETS[preset]()) if isinstance(preset, str) and preset in PRESETS else None
     else:
-        cls = MATERIALS.get(d.get("kind"))
+        cls = MATERIALS.get(kind) if isinstance(kind, str) else None
     if cls is None:
         return {}
     meta = cls.field_meta()

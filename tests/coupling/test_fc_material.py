@@ -64,9 +64,11 @@ def test_set_overrides_reach_the_material():
     assert scene.target.material_params() == hjc_from_fc(14e6, 2440.0)
     scene = scene.with_values({"target.material.fc": "20 MPa", "target.material.T": "2 MPa"})
     assert scene.target.material_params() == hjc_from_fc(20e6, 2440.0, T=2e6)
-    # a resolved scene written out and overridden keeps its written constants (like any value)
-    run = scene.resolved()
-    assert run.target.material_params() == hjc_from_fc(20e6, 2440.0, T=2e6)
+    assert scene.resolved().target.material_params() == hjc_from_fc(20e6, 2440.0, T=2e6)
+    # a resolved scene holds explicit constants: overriding fc there changes fc alone
+    run = load_scene("forrestal").with_values({key: value}).resolved()
+    moved = run.with_values({"target.material.fc": "20 MPa"}).target.material_params()
+    assert moved.fc == 20e6 and moved.G == hjc_from_fc(14e6, 2440.0).G
 
 
 def test_cli_run_with_the_fc_only_material(monkeypatch, tmp_path):
