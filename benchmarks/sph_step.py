@@ -16,6 +16,12 @@ Run::
     python benchmarks/sph_step.py --sweep                              # 5k/20k/100k/400k x 1/2 threads
     python benchmarks/sph_step.py --profile --threads 1                # CPU time per numba kernel
     python benchmarks/sph_step.py --neighbours --threads 2             # neighbour-list build only
+    python benchmarks/sph_step.py --numerics scene --threads 2         # the scenes' default numerics
+
+``--numerics``: ``paper`` (default; ``sph.SPHNumerics()``: eqs. 8-9 as printed, h from the area),
+``balsara`` (the scenes' numerics before the numerics issue: Balsara's factor, h from the area)
+or ``scene`` (the scenes' defaults now: the Cullen & Dehnen switch, h from the density; the
+wall particles of a coupled run are not part of this uncoupled benchmark).
 
 Output: wall times, particle-steps/s, the split between neighbour search, rates, material update
 and integration (sph.target.Target.timings), bytes per particle (arrays and RSS), the load average,
@@ -44,6 +50,10 @@ import numpy as np
 from numba import njit, prange
 
 FORRESTAL_RADIUS = 0.00645   # projectile radius [m]
+
+#: the ``--numerics`` choices: keyword arguments of sph.SPHNumerics
+NUMERICS = {"paper": {}, "balsara": {"viscosity_switch": "balsara"},
+            "scene": {"viscosity_switch": "cullen_dehnen", "smoothing": "density"}}
 IMPACT_DEPTH = 0.010         # depth of the moving block [m]
 V_IMPACT = 670.0             # [m/s]
 
@@ -95,12 +105,13 @@ def calibrate(threads: int) -> dict:
     return res
 
 
-def build_target(particles: int, radius: float = 0.15):
+def build_target(particles: int, radius: float = 0.15, numerics: str = "paper"):
     """HJC target on a uniform lattice of about ``particles`` particles, impact block moving.
 
     The section is radius x 2 radius; dx = radius / n_r with n_r = round(sqrt(particles / 2)).
     """
     from sph import Target, lattice, materials
+    from sph.target import SPHNumerics
 
     n_r = max(4, int(round(math.sqrt(particles / 2.0))))
     dx = radius / n_r
@@ -108,7 +119,7 @@ def build_target(particles: int, radius: float = 0.15):
     parts = lattice.uniform(radius, 2 * n_r * dx, dx, rho0=mat)
     hit = (parts.x[:, 0] <= max(FORRESTAL_RADIUS, 2 * dx)) & (parts.x[:, 1] <= max(IMPACT_DEPTH, 3 * dx))
     parts.v[hit, 1] = V_IMPACT
-    target = Target(parts, mat)
+    target = Target(parts, mat, numerics=SPHNumerics(**NUMERICS[numerics]))
     target.serial_below = 0          # measure the thread count asked for, even for small targets
     return target, dx
 
@@ -132,7 +143,7 @@ def array_bytes(target) -> int:
 
 
 def run(particles: int, threads: int, steps: int | None, warmup: int = 3, seconds: float = 20.0,
-        calibration: bool = True) -> dict:
+        calibration: bool = True, numerics: str = "paper") -> dict:
     """Build, warm up, time ``steps`` steps (None: as many as fit in ``seconds``); return the figures.
 
     calibration: time a fixed compute loop before and after (see ``calibrate``)."""
@@ -145,7 +156,7 @@ def run(particles: int, threads: int, steps: int | None, warmup: int = 3, second
     load0 = os.getloadavg()
     rss0 = rss_bytes()
     t0 = time.perf_counter()
-    target, dx = build_target(particles)
+    target, dx = build_target(particles, numerics=numerics)
     t_build = time.perf_counter() - t0
     n = target.state.x.shape[0]
     t0 = time.perf_counter()
@@ -169,6 +180,7 @@ def run(particles: int, threads: int, steps: int | None, warmup: int = 3, second
     out = {
         "particles": int(n),
         "threads": int(threads),
+        "numerics": numerics,
         "steps": int(steps),
         "wall_s": wall,
         "step_ms": 1e3 * wall / steps,
@@ -312,6 +324,8 @@ def main(argv=None) -> None:
     ap.add_argument("--sweep", action="store_true", help="5k/20k/100k/400k x 1/2 threads, fresh processes")
     ap.add_argument("--profile", action="store_true", help="CPU time per kernel over 10 steps (cProfile)")
     ap.add_argument("--neighbours", action="store_true", help="time the neighbour-list build only")
+    ap.add_argument("--numerics", choices=tuple(NUMERICS), default="paper",
+                    help="SPH numerics (module docstring)")
     a = ap.parse_args(argv)
     if a.neighbours:
         res = time_neighbour_build(a.particles, a.threads)
@@ -335,7 +349,7 @@ def main(argv=None) -> None:
         rows = sweep(a.steps, a.seconds)
         print(json.dumps(rows))
         return
-    r = run(a.particles, a.threads, a.steps, a.warmup, a.seconds)
+    r = run(a.particles, a.threads, a.steps, a.warmup, a.seconds, numerics=a.numerics)
     report(r)
     print(json.dumps(r))
 

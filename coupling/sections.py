@@ -205,24 +205,26 @@ class NumericsSpec:
     """``[numerics]``: time step, artificial viscosity (eqs. 8-9), contact, threads.
 
     cfl [-] (dt = cfl h / (c + |v|)); c_l, c_q, eps [-] (Monaghan-Gingold viscosity);
-    tensile_instability ``"none"|"artificial_stress"``; viscosity_switch ``"balsara"`` (default:
-    Balsara's factor on the viscosity, which keeps it in compression and removes the spurious
-    shear viscosity along the nose) or ``"none"`` (eqs. 8-9 exactly as printed; at 2-4 mm it
-    gives 0.55-0.71 of the reference depth at 670 m/s against 0.78-0.93 with the switch), or
-    ``"cullen_dehnen"`` / ``"morris_monaghan"``: a time-dependent coefficient per particle
-    (sph.target.SPHNumerics), floor alpha_min [-], decay constant alpha_decay [-], shock
-    threshold alpha_kappa [-];
-    end_time [s] or ``"auto"``; contact_stiffness [-] (penalty factor kappa = (omega dt)^2 of the contact oscillator,
-    coupling/contact.py); contact_thickness [-] (a particle's contact radius as a fraction of
-    its spacing); friction [-] (Coulomb); friction_v_reg [m/s] or ``"auto"`` (the slip speed
-    below which the Coulomb friction is regularised, ``F_t = -friction F_n v_t / sqrt(v_t^2 +
-    v_reg^2)``; auto: :mod:`coupling.sizing`); wall ``"penalty"`` (default: the penalty contact
-    alone) or ``"particles"`` (wall particles in the projectile that the SPH equations see,
-    sph/wall.py, with the penalty contact as the backstop of the pointed tip; docs/sph.md);
-    wall_viscosity [-] (factor on the artificial viscosity of target-wall pairs); smoothing
-    ``"area"`` (h from the ring's current r-z area, the paper) or ``"density"`` (h from the
-    initial spacing and the compression: a ring pushed outward keeps its h along z;
-    sph.target.SPHNumerics); threads (numba threads, 0 = all cores).
+    tensile_instability ``"none"|"artificial_stress"``; viscosity_switch ``"cullen_dehnen"``
+    (default: a time-dependent coefficient per particle that rises in a shock and decays
+    elsewhere, sph.target.SPHNumerics; floor alpha_min [-], decay constant alpha_decay [-],
+    shock threshold alpha_kappa [-]), ``"morris_monaghan"`` (the same idea, Morris & Monaghan
+    1997), ``"balsara"`` (Balsara's factor on the viscosity) or ``"none"`` (eqs. 8-9 exactly as
+    printed); end_time [s] or ``"auto"``; contact_stiffness [-] (penalty factor kappa =
+    (omega dt)^2 of the contact oscillator, coupling/contact.py); contact_thickness [-] (a
+    particle's contact radius as a fraction of its spacing); friction [-] (Coulomb);
+    friction_v_reg [m/s] or ``"auto"`` (the slip speed below which the Coulomb friction is
+    regularised, ``F_t = -friction F_n v_t / sqrt(v_t^2 + v_reg^2)``; auto:
+    :mod:`coupling.sizing`); wall ``"auto"`` (default: ``"particles"`` where the projectile's
+    radius holds at least WALL_MIN_PARTICLES spacings and nothing erodes, ``"penalty"``
+    otherwise; :mod:`coupling.sizing`), ``"particles"`` (wall particles in the projectile that
+    the SPH equations see, sph/wall.py, with the penalty contact as the backstop of the
+    pointed tip; docs/sph.md) or ``"penalty"`` (the penalty contact alone); wall_viscosity [-]
+    (factor on the artificial viscosity of target-wall pairs); smoothing ``"density"``
+    (default: h from the initial spacing and the compression, so a ring pushed outward keeps
+    its h along z; sph.target.SPHNumerics) or ``"area"`` (h from the ring's current r-z area,
+    the paper); threads (numba threads, 0 = all cores). The defaults are the measured choice
+    of docs/results.md ("The numerics issue").
     """
 
     cfl: float = _key(0.3, lo=0.0, hi=0.8, lo_open=True)
@@ -230,7 +232,7 @@ class NumericsSpec:
     c_q: float = _key(4.0, lo=0.0, hi=50.0)
     eps: float = _key(0.01, lo=0.0, hi=1.0, lo_open=True)
     tensile_instability: str = _key("none", kind="choice", choices=("none", "artificial_stress"))
-    viscosity_switch: str = _key("balsara", kind="choice",
+    viscosity_switch: str = _key("cullen_dehnen", kind="choice",
                                  choices=("none", "balsara", "cullen_dehnen", "morris_monaghan"))
     alpha_min: float = _key(0.02, lo=0.0, hi=1.0)
     alpha_decay: float = _key(0.05, lo=0.0, hi=1.0, lo_open=True)
@@ -238,9 +240,9 @@ class NumericsSpec:
     end_time: float | str = _key(AUTO, dim="time", lo=0.0, hi=10.0, lo_open=True, auto=True)
     contact_stiffness: float = _key(0.2, lo=0.0, hi=1.0, lo_open=True)
     contact_thickness: float = _key(0.25, lo=0.0, hi=1.0, lo_open=True)
-    wall: str = _key("penalty", kind="choice", choices=("penalty", "particles"))
-    wall_viscosity: float = _key(1.0, lo=0.0, hi=1.0)
-    smoothing: str = _key("area", kind="choice", choices=("area", "density"))
+    wall: str = _key(AUTO, kind="choice", choices=(AUTO, "penalty", "particles"))
+    wall_viscosity: float = _key(0.0, lo=0.0, hi=1.0)
+    smoothing: str = _key("density", kind="choice", choices=("area", "density"))
     friction: float = _key(0.0, lo=0.0, hi=2.0)
     friction_v_reg: float | str = _key(AUTO, dim="velocity", lo=0.0, hi=5000.0, lo_open=True,
                                        auto=True)

@@ -18,11 +18,19 @@ The rules (``P`` = Forrestal's depth at the striking velocity,
   level k has spacing dx 2^k, 1 level = uniform): one doubling per factor 2 in radius outside the
   core, reduced until the coarsest spacing ``dx 2^(levels-1)`` is <= min(radius, thickness) / 2
   (sph's own limit).
-- ``end_time = 3 max(P, l_n) / v + 0.2 ms + standoff / v``: the projectile decelerates to rest, so its
-  mean velocity is about v/2 (time to stop about 2 P / v); the factor 3 and 0.2 ms cover the
-  slower final crawl and the rebound of the elastic projectile.
+- ``end_time = 5 max(P, l_n) / v + 0.2 ms + standoff / v``: the projectile decelerates to rest, so its
+  mean velocity is about v/2 (time to stop about 2 P / v); the factor 5 and 0.2 ms cover the
+  slower final crawl, the rebound of the elastic projectile and the code's deeper shots below
+  about 400 m/s (1.7 P at 100-200 m/s, docs/results.md). A run that stops ends there: the end
+  time only bounds the runs that do not.
 - ``numerics.friction_v_reg = max(1e-3 v, 1 mm/s)``: the friction is regularised below a
   thousandth of the striking velocity (full Coulomb friction at any slip that matters).
+- ``numerics.wall = "particles"`` where ``dx <= projectile radius / WALL_MIN_PARTICLES`` and
+  the projectile does not erode, ``"penalty"`` otherwise: measured (docs/results.md, "The
+  numerics issue"), three layers of wall particles need about two spacings of projectile
+  radius to be a wall; at 670 m/s the wall gives 0.323 / 0.326 m at 2 / 1 mm (3.2 / 6.5
+  spacings per radius), but 0.535 m and no stop at 4 mm (1.6 spacings), where the penalty
+  contact alone gives 0.433 m.
 - ``target.material``: an HJC table with only fc and rho0 (and any overrides) gets every
   constant the rules of ``sph.concrete`` derive written out (:meth:`MaterialSpec.resolved`), so
   the resolved ``scene.toml`` repeats the run even if the rules change.
@@ -43,6 +51,10 @@ from .scene_toml import validate_scene
 from .sections import AUTO, TargetSpec, check_range
 
 log = logging.getLogger(__name__)
+
+#: The fewest target spacings across the projectile's radius for which ``numerics.wall = "auto"``
+#: places wall particles (module docstring) [-].
+WALL_MIN_PARTICLES = 2.0
 
 #: The most SPH particles a scene may ask for (about 400 bytes each with the neighbour list).
 MAX_PARTICLES = 2e7
@@ -92,11 +104,15 @@ def resolve(scene):
     if end_time == AUTO:
         # max(depth, l_n): below Forrestal's threshold velocity his small-velocity depth
         # is shorter than the nose, and the code's depth there is about twice his
-        end_time = 3.0 * max(depth, ln) / scene.impact.velocity + 2e-4 \
+        end_time = 5.0 * max(depth, ln) / scene.impact.velocity + 2e-4 \
             + scene.impact.standoff / scene.impact.velocity
     v_reg = scene.numerics.friction_v_reg
     if v_reg == AUTO:
         v_reg = max(1e-3 * scene.impact.velocity, 1e-3)
+    wall = scene.numerics.wall
+    if wall == AUTO:
+        wall = ("particles" if t.dx <= scene.projectile.radius / WALL_MIN_PARTICLES
+                and scene.projectile.erosion_strain == 0.0 else "penalty")
     if t.dx > scene.projectile.radius / 3.0:
         log.warning("target.dx = %g m gives fewer than 3 particles across the projectile "
                     "radius %g m: expect an unconverged depth", t.dx, scene.projectile.radius)
@@ -105,7 +121,7 @@ def resolve(scene):
                                  core_radius=float(core_radius), core_depth=float(core_depth),
                                  grading=int(grading), material=_resolved_material(t.material)),
                   numerics=replace(scene.numerics, end_time=float(end_time),
-                                   friction_v_reg=float(v_reg)))
+                                   friction_v_reg=float(v_reg), wall=wall))
     for section, key in (("target", "radius"), ("target", "thickness"),
                          ("target", "core_radius"), ("target", "core_depth"),
                          ("numerics", "end_time"), ("numerics", "friction_v_reg")):

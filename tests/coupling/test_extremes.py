@@ -89,15 +89,17 @@ def _check_low(row, lo, hi):
 
 
 #: regression pin: depth / Forrestal's small-velocity limit at 100 m/s, 4 mm, measured
-#: 2.0096 (17 Dec 2026, ``run_case({"impact.velocity": 100.0, "target.dx": 0.004})``)
-LOW_100_RATIO_PIN = 2.0096
+#: 2.6666 (18 Dec 2026, the numerics defaults of the numerics issue: Cullen & Dehnen, h from
+#: the density, penalty contact at 4 mm; ``run_case({"impact.velocity": 100.0,
+#: "target.dx": 0.004})``; 2.0096 with the earlier defaults)
+LOW_100_RATIO_PIN = 2.6666
 
 
 def test_low_velocity_100_regression_pin_fast():
-    """100 m/s, 4 mm, auto-sized target, full shot (stops at ~0.65 ms). Forrestal's
-    small-velocity limit is an extension of his law, not data, and the code goes 2.0x deeper at
-    4 mm (1.6x at 2 mm; docs/stability.md): this pins today's ratio to 2 %, besides the
-    physical checks (stops, nothing inside, energy)."""
+    """100 m/s, 4 mm, auto-sized target, full shot. Forrestal's small-velocity limit is an
+    extension of his law, not data, and the code goes 2.7x deeper at 4 mm (1.7x at 2 mm with
+    the wall particles; docs/results.md): this pins today's ratio to 2 %, besides the physical
+    checks (stops, nothing inside, energy)."""
     row = run_case({"impact.velocity": 100.0, "target.dx": 0.004})
     _check_low(row, 0.98 * LOW_100_RATIO_PIN, 1.02 * LOW_100_RATIO_PIN)
 
@@ -213,14 +215,16 @@ def _check_spacing(rows):
 
 
 #: regression pin: velocity loss [m/s] at 20 us of the 670 m/s shot at 4, 3, 2 mm, measured
-#: 12.92, 11.42, 8.67 (17 Dec 2026, ``_spacing_rows((0.004, 0.003, 0.002), 2e-5, 2e-5)``)
-SPACING_LOSS_PIN = (12.92, 11.42, 8.67)
+#: 6.90, 5.90, 5.79 (18 Dec 2026, the numerics issue's defaults: penalty contact at 4 mm, wall
+#: particles at 3 and 2 mm; ``_spacing_rows((0.004, 0.003, 0.002), 2e-5, 2e-5)``; 12.92,
+#: 11.42, 8.67 with the earlier defaults)
+SPACING_LOSS_PIN = (6.90, 5.90, 5.79)
 
 
 def test_spacing_early_deceleration_regression_pin_fast():
-    """4, 3, 2 mm, the first 20 us. The loss does *not* converge over these spacings (its
-    changes 1.5 then 2.8 m/s grow; the old test's band, 1 % of v0 = 6.7 m/s for a quantity of
-    9-13 m/s, could not see that): this pins the measured losses to 3 % each."""
+    """4, 3, 2 mm, the first 20 us: this pins the measured losses to 3 % each (their changes,
+    1.0 then 0.1 m/s, shrink with the wall particles; with the earlier defaults they grew, 1.5
+    then 2.8 m/s)."""
     rows = _spacing_rows((0.004, 0.003, 0.002), 2e-5, 2e-5)
     loss = _check_spacing(rows)
     for got, pin in zip(loss, SPACING_LOSS_PIN):
@@ -284,9 +288,10 @@ def _check_perforation(row, sc, semi_depth):
 
 
 #: regression pin: this code's semi-infinite depth of the 670 m/s shot at 4 mm, CFL 0.3 [m],
-#: measured 0.2599 (17 Dec 2026, ``simulate(load_scene("forrestal").with_dx(0.004))``;
-#: test_perforation_full recomputes it); it was a stale 0.271 m from an earlier contact
-SEMI_INFINITE_4MM_PIN = 0.2599
+#: measured 0.4333 (18 Dec 2026, the numerics issue's defaults, penalty contact at 4 mm;
+#: ``simulate(load_scene("forrestal").with_dx(0.004))``; test_perforation_full recomputes
+#: it); 0.2599 with the earlier defaults
+SEMI_INFINITE_4MM_PIN = 0.4333
 
 
 def test_perforation_thin_slab_regression_pin_fast():

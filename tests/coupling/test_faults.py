@@ -42,7 +42,7 @@ TINY = """\
 name = "tiny"
 [target]
 dx = 0.005
-thickness = 0.3
+thickness = 0.6
 radius = 0.04
 grading = 1
 [numerics]

@@ -58,7 +58,7 @@ def test_stop_criteria_perforation_and_rest():
     assert s["status"] == "perforated"
     assert 0.0 < s["residual_velocity_m_s"] < 1126.0
     # a slow shot comes to rest
-    s = simulate(_scene(60.0, end_time=2e-3)).summary
+    s = simulate(_scene(60.0, end_time=4e-3)).summary
     assert s["status"] in ("stopped", "rebounded")
     # Forrestal's small-velocity limit gives 12.8 mm; the nose alone is 21 mm long
     assert 0.0 < s["penetration_depth_m"] < 3.0 * s["reference_depth_m"]

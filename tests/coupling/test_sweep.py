@@ -458,7 +458,7 @@ def test_real_tiny_case_run_directory_skip_and_resume(ready, tmp_path):
     assert stored.impact.velocity == 670.0 and stored.target.dx == 0.004
     assert stored.numerics.end_time == t_end and stored.numerics.threads == 1
     assert row["time_s"] >= t_end and row["n_steps"] > 0 and row["n_particles"] > 100
-    vt = 670.0 * t_end
+    vt = 670.0 * row["time_s"]      # the run ends on the first step at or past t_end
     assert 0.9 * vt <= row["penetration_depth_m"] <= 1.0 * vt + 1e-9
     assert 600.0 < row["final_velocity_m_s"] < 670.0
     # sweep.csv carries the same numbers (repr floats: exact)

@@ -29,12 +29,16 @@ def coarse_670():
     return _shot(670.0)
 
 
-def test_coarse_rigid_670_within_25_percent():
-    """dx = 3 mm (measured 0.282 m, -18 %; 4 mm gives 0.260 m, -25 %)."""
+def test_coarse_rigid_670_within_15_percent():
+    """dx = 3 mm against Forrestal's 0.346 m. The band: the scatter of nominally equal shots
+    about his fit (about 10 %, docs/physics.md section 9) plus the converged model's own
+    offset from it (-6 %, the convergence study in docs/results.md, 1-2 mm); the 3 mm run
+    itself is not part of the band (it gave +0.1 %, which is the -6 % and a +6 % spacing
+    error together, so this test says nothing finer than 15 %)."""
     s = _shot(670.0, dx=0.003)
     assert s["status"] == "stopped"
     assert s["reference_depth_m"] == pytest.approx(0.346, rel=0.005)
-    assert s["penetration_depth_m"] == pytest.approx(0.346, rel=0.25)
+    assert s["penetration_depth_m"] == pytest.approx(0.346, rel=0.15)
     assert s["particles_inside_projectile"] == 0
     assert s["momentum_error"] < 1e-3
     assert s["energy_error"] < 0.02

@@ -82,8 +82,19 @@ def _short_scene(**values):
 
 
 def test_wall_run_conserves_momentum_and_keeps_particles_out():
-    sim = Simulation(_short_scene(**{"numerics.wall": "particles"}).resolved())
+    """40 us at 670 m/s, 2 mm (the spacing at which ``wall = "auto"`` places wall particles)."""
+    sim = Simulation(_short_scene(**{"numerics.wall": "particles", "target.dx": 0.002}).resolved())
     assert sim.wall is not None and len(sim.wall) > 0
+    # the axial impulse [N s] each path gives the target: wall particles and penalty backstop
+    impulse = {"wall": 0.0, "penalty": 0.0}
+    step = sim.step
+
+    def tracked_step():
+        step()
+        impulse["wall"] += sim.dt_last * float(sim.target.wall_forces()[:, 1].sum())
+        impulse["penalty"] += sim.dt_last * float(sim.last_contact.f_particles[:, 1].sum())
+
+    sim.step = tracked_step
     for frame in sim.frames(every=10_000):
         pass
     s = sim.summary()
@@ -91,16 +102,20 @@ def test_wall_run_conserves_momentum_and_keeps_particles_out():
     assert s["max_step_momentum_error"] < 1e-12
     assert s["particles_inside_projectile"] == 0
     assert s["max_particles_inside_per_step"] == 0
-    # the projectile has been decelerated, mostly by the wall (the penalty contact is the
-    # backstop of the pointed tip)
+    # the projectile has been decelerated by both paths, and by nothing else: the wall pushes
+    # the target along +z and the target the wall back (wall_forces are the target's forces
+    # on the wall particles); the penalty backstop takes most of the impulse (measured over
+    # the whole 2 mm shot: 80 %, docs/results.md), the wall the rest
     assert s["final_velocity_m_s"] < 670.0 - 1.0
-    assert sim.wall_work < 0.0 and abs(sim.contact_work) < 0.1 * abs(sim.wall_work)
+    assert -impulse["wall"] > 0.0 and impulse["penalty"] > 0.0, impulse
+    loss = sim.body.total_mass * (670.0 - s["final_velocity_m_s"])
+    assert impulse["penalty"] - impulse["wall"] == pytest.approx(loss, rel=1e-6), impulse
     # the mirror wall books no energy of its own: kinetic + internal energy of both sides is
     # conserved up to the penalty backstop's booked work and the leapfrog's O(dt^2) drift
     # (the penalty path drifts by 1e-3 over whole shots)
     assert s["energy_error"] < 5e-3
     rec = sim.record()
-    assert math.isfinite(rec["wall_work_j"]) and rec["wall_work_j"] < 0.0
+    assert math.isfinite(rec["wall_work_j"])
 
 
 def test_penalty_path_has_no_wall_rows():
