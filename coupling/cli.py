@@ -284,9 +284,14 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
     parts = []
     if status:
         parts.append(f"status {status}")
-    if isinstance(depth, (int, float)):
+    residual = summary.get("residual_velocity_m_s")
+    if status == "perforated" and isinstance(residual, (int, float)):
+        # the depth is the slab's exit, Forrestal's semi-infinite depth no yardstick
+        parts.append(f"residual velocity {residual:.1f} m/s (striking "
+                     f"{summary.get('impact_velocity_m_s', float('nan')):g} m/s)")
+    elif isinstance(depth, (int, float)):
         parts.append(f"depth {depth / mm:.1f} mm")
-    if isinstance(ref, (int, float)):
+    if status != "perforated" and isinstance(ref, (int, float)):
         parts.append(f"Forrestal {ref / mm:.1f} mm")
         if isinstance(depth, (int, float)) and ref > 0:
             parts.append(f"ratio {depth / ref:.3f}")

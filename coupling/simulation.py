@@ -42,6 +42,13 @@ STATUSES = ("stopped", "rebounded", "perforated", "end_time", "unstable", "inter
 #: a time step below this fraction of the first step is a collapse (status ``unstable``)
 DT_COLLAPSE = 1e-3
 
+#: the projectile has left the slab (status ``perforated``) once its tail is this many projectile
+#: diameters past the rear face ``z = thickness`` ...
+EXIT_MARGIN = 1.0
+#: ... and no particle has touched it (zero contact and wall force on every surface node) for the
+#: time it takes to fly this many diameters at its current velocity
+EXIT_QUIET = 1.0
+
 
 @dataclass
 class Frame:
@@ -121,6 +128,7 @@ class Simulation:
         self.max_depth = -math.inf
         self.last_contact = None
         self.f_contact_z = 0.0
+        self.t_touched = 0.0     # the last time a contact or wall force acted on the body [s]
         self.contact_work = 0.0  # work of the contact forces on both sides [J]
         self.wall_work = 0.0     # work of the wall particles' forces on both sides [J]
         self.e0 = self.total_energy()
@@ -278,6 +286,8 @@ class Simulation:
         self.max_particles_inside = max(self.max_particles_inside, c.n_inside)
         self.f_contact_z = float(f_nodes[:, 1].sum())
         self.t += dt
+        if np.any(f_nodes != 0.0):
+            self.t_touched = self.t
         self.dt_last = dt
         self.n_steps += 1
         if self.scene.target.rear == "free":
@@ -308,17 +318,37 @@ class Simulation:
                                 f"(< {DT_COLLAPSE:g} x the first step {self.dt_first:.3g} s)")
         depth, vel = self.nose()
         self.max_depth = max(self.max_depth, depth)
-        tail = depth - self.scene.projectile.length
-        if tail > t.thickness:
-            return "perforated", f"the projectile left the rear face at {vel:.1f} m/s"
+        if vel > 0.0 and self.has_left():
+            tail = depth - self.scene.projectile.length
+            return "perforated", (f"the projectile left the slab at {vel:.1f} m/s (tail "
+                                  f"{(tail - t.thickness) / mm:.1f} mm past the rear face, "
+                                  f"untouched for {(self.t - self.t_touched) * 1e6:.0f} us)")
         if vel <= 0.0:
             if vel < -0.05 * self.v0 or depth < 0.0:
                 return "rebounded", f"the projectile rebounded at {vel:.1f} m/s"
             return "stopped", f"the projectile came to rest at a depth of {self.max_depth / mm:.1f} mm"
         if self.t >= self.scene.numerics.end_time:
+            behind = ""
+            if depth - self.scene.projectile.length > t.thickness:
+                behind = (f" with the tail past the rear face, last touched "
+                          f"{(self.t - self.t_touched) * 1e6:.0f} us before")
             return "end_time", (f"end time {self.scene.numerics.end_time / ms:.3g} ms reached at "
-                                f"{vel:.1f} m/s")
+                                f"{vel:.1f} m/s{behind}")
         return None, ""
+
+    def has_left(self) -> bool:
+        """True once the projectile has left the target: its tail (nose tip minus the length)
+        is more than :data:`EXIT_MARGIN` diameters past the rear face ``z = thickness`` and no
+        contact or wall force has acted on it for the time it takes to fly :data:`EXIT_QUIET`
+        diameters at its current axial velocity (which must be > 0). Fragments that fly with
+        the projectile keep touching it now and then: while they do, it has not left, and its
+        velocity is still being changed by them."""
+        depth, vel = self.nose()
+        d = self.scene.projectile.diameter
+        tail = depth - self.scene.projectile.length
+        if vel <= 0.0 or tail <= self.scene.target.thickness + EXIT_MARGIN * d:
+            return False
+        return self.t - self.t_touched >= EXIT_QUIET * d / vel
 
     def frames(self, every: int = 1) -> Iterator[Frame]:
         """Run to a stop criterion, yielding a :class:`Frame` every ``every`` steps and at the end."""
@@ -402,6 +432,7 @@ class Simulation:
                 "contact_work": np.float64(self.contact_work),
                 "wall_work": np.float64(self.wall_work),
                 "f_contact_z": np.float64(self.f_contact_z),
+                "t_touched": np.float64(self.t_touched),
                 "e0": np.float64(self.e0), "p0": np.float64(self.p0),
                 "max_step_momentum_error": np.float64(self.max_step_momentum_error),
                 "max_particles_inside": np.int64(self.max_particles_inside),
@@ -423,6 +454,7 @@ class Simulation:
         self.contact_work = float(loop["contact_work"])
         self.wall_work = float(loop.get("wall_work", 0.0))
         self.f_contact_z = float(loop["f_contact_z"])
+        self.t_touched = float(loop.get("t_touched", self.t))
         self.e0 = float(loop["e0"])
         self.p0 = float(loop["p0"])
         self.max_step_momentum_error = float(loop["max_step_momentum_error"])
