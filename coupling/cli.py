@@ -116,7 +116,9 @@ def _add_scene_options(parser: argparse.ArgumentParser, each: str = "") -> None:
                         help=f"do not render final.png{each} at the end")
     parser.add_argument("--end-time", metavar="S",
                         help=f'simulated end time [s]{each} (e.g. 0.0015 or "1.5 ms") or "auto" '
-                             "(3 x Forrestal depth / velocity + 0.2 ms)")
+                             "(3 x Forrestal depth / velocity + 0.2 ms; for a slab thinner "
+                             "than that sizing, 3 x (thickness + length + 2 diameters) / "
+                             "velocity + 0.2 ms)")
 
 
 def _subcommand(sub, name: str, help: str, description: str,
@@ -148,7 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help='striking velocity [m/s] (e.g. 670 or "1.1 km/s"), > 0 and <= 5000')
     run.add_argument("--dx", metavar="M",
                      help='finest particle spacing of the target [m] (e.g. 0.002 or "2 mm"), '
-                          "<= the projectile radius (diameter / 2)")
+                          "<= the projectile radius (diameter / 2); default the scene's "
+                          "(a scene file without target.dx: the grout scene's particles per "
+                          "diameter, coupling.sizing.production_dx)")
     run.add_argument("--projectile", choices=MODELS,
                      help="projectile model: rigid body or elastic finite elements")
     run.add_argument("--out", metavar="DIR", type=Path,

@@ -16,7 +16,7 @@ Example::
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -25,8 +25,9 @@ from .reference import forrestal_depth
 from .scene_toml import (builtin_scenes, dumps_toml, parse_scene_tables, parse_toml, scene_source,
                          validate_scene)
 from .sections import (AUTO, DEFAULT_DX, FALLBACK_FC, SECTIONS, TOP_KEYS, ImpactSpec,
-                       MaterialSpec, NumericsSpec, OutputSpec, ProjectileSpec, TargetSpec)
-from .sizing import MAX_PARTICLES, resolve
+                       MaterialSpec, NumericsSpec, OutputSpec, ProjectileSpec, TargetSpec,
+                       check_range)
+from .sizing import MAX_PARTICLES, production_dx, resolve
 
 __all__ = ["AUTO", "DEFAULT_DX", "FALLBACK_FC", "MAX_PARTICLES", "ImpactSpec", "MaterialSpec",
            "NumericsSpec", "OutputSpec", "ProjectileSpec", "Scene", "SceneError", "TargetSpec",
@@ -170,7 +171,22 @@ def loads_scene(text: str, name: str = "scene") -> Scene:
 
 
 def scene_from_dict(data: Mapping[str, Any], name: str = "scene") -> Scene:
-    """Build and validate a :class:`Scene` from a TOML-like dict."""
-    scene = Scene(**parse_scene_tables(data, name=name))
+    """Build and validate a :class:`Scene` from a TOML-like dict.
+
+    A ``[target]`` without ``dx`` gets the production spacing of its projectile,
+    :func:`coupling.sizing.production_dx` of ``projectile.diameter`` (``DEFAULT_DX`` at the
+    grout scene's 12.9 mm).
+    """
+    kwargs = parse_scene_tables(data, name=name)
+    if "dx" not in data.get("target", {}):
+        dx = production_dx(kwargs["projectile"].diameter)
+        meta = {f.name: f.metadata for f in fields(TargetSpec)}["dx"]
+        try:
+            check_range("target.dx", dx, meta)
+        except SceneError as exc:
+            raise SceneError(f"{exc} (the production spacing of a {kwargs['projectile'].diameter:g}"
+                             " m projectile: give target.dx explicitly)") from None
+        kwargs["target"] = replace(kwargs["target"], dx=dx)
+    scene = Scene(**kwargs)
     validate_scene(scene)
     return scene

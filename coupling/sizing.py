@@ -18,9 +18,19 @@ The rules (``P`` = Forrestal's depth at the striking velocity,
   level k has spacing dx 2^k, 1 level = uniform): one doubling per factor 2 in radius outside the
   core, reduced until the coarsest spacing ``dx 2^(levels-1)`` is <= min(radius, thickness) / 2
   (sph's own limit).
-- ``end_time = 3 max(P, l_n) / v + 0.2 ms + standoff / v``: the projectile decelerates to rest, so its
-  mean velocity is about v/2 (time to stop about 2 P / v); the factor 3 and 0.2 ms cover the
-  slower final crawl and the rebound of the elastic projectile.
+- ``end_time = 3 s / v + 0.2 ms + standoff / v`` with the path ``s = max(P, l_n)``: the
+  projectile decelerates to rest, so its mean velocity is about v/2 (time to stop about 2 P / v);
+  the factor 3 and 0.2 ms cover the slower final crawl and the rebound of the elastic projectile.
+  A slab, a target thinner than the semi-infinite rule above (``thickness < 1.6 P + 2 l_n``, so
+  given explicitly), may be perforated: there the path is the exit path
+  ``s = thickness + L + 2 d`` (L the projectile length), which takes the tail one diameter past
+  the rear face and then one more diameter of free flight, the exit test of
+  :meth:`coupling.simulation.Simulation.has_left` (``EXIT_MARGIN + EXIT_QUIET`` diameters). The factor 3 then allows a mean velocity down
+  to a third of the striking velocity; a shot that stops in the slab ends ``stopped`` earlier,
+  whatever the end time.
+- ``target.dx`` has no ``"auto"``, but a scene file that leaves it out gets the production
+  spacing for its projectile, :func:`production_dx`: ``DEFAULT_DX d / DEFAULT_DX_DIAMETER``, the
+  same particles per diameter as the grout scene's default spacing.
 - ``numerics.friction_v_reg = max(1e-3 v, 1 mm/s)``: the friction is regularised below a
   thousandth of the striking velocity (full Coulomb friction at any slip that matters).
 
@@ -35,6 +45,7 @@ import logging
 import math
 from dataclasses import fields, replace
 
+from . import sections
 from .errors import SceneError
 from .scene_toml import validate_scene
 from .sections import AUTO, TargetSpec, check_range
@@ -43,6 +54,18 @@ log = logging.getLogger(__name__)
 
 #: The most SPH particles a scene may ask for (about 400 bytes each with the neighbour list).
 MAX_PARTICLES = 2e7
+
+#: The projectile diameter :data:`coupling.sections.DEFAULT_DX` is the production spacing of:
+#: the grout scene's (``forrestal``, Forrestal et al. 1996: 12.9 mm) [m].
+DEFAULT_DX_DIAMETER = 0.0129
+
+
+def production_dx(diameter: float) -> float:
+    """The production particle spacing [m] for a projectile of ``diameter`` [m]:
+    ``DEFAULT_DX * (diameter / DEFAULT_DX_DIAMETER)``, the grout scene's particles per diameter
+    (``DEFAULT_DX`` itself at 12.9 mm, exactly). Read at call time, so a new ``DEFAULT_DX``
+    moves every scene that leaves ``target.dx`` out."""
+    return sections.DEFAULT_DX * (diameter / DEFAULT_DX_DIAMETER)
 
 
 def check_particle_count(t: TargetSpec) -> None:
@@ -89,7 +112,12 @@ def resolve(scene):
     if end_time == AUTO:
         # max(depth, l_n): below Forrestal's threshold velocity his small-velocity depth
         # is shorter than the nose, and the code's depth there is about twice his
-        end_time = 3.0 * max(depth, ln) / scene.impact.velocity + 2e-4 \
+        path = max(depth, ln)
+        if thickness < 1.6 * depth + 2.0 * ln:       # a slab: the exit path
+            from .simulation import EXIT_MARGIN, EXIT_QUIET
+
+            path = thickness + scene.projectile.length + (EXIT_MARGIN + EXIT_QUIET) * d
+        end_time = 3.0 * path / scene.impact.velocity + 2e-4 \
             + scene.impact.standoff / scene.impact.velocity
     v_reg = scene.numerics.friction_v_reg
     if v_reg == AUTO:

@@ -33,6 +33,7 @@ from hypothesis import strategies as st
 from coupling.errors import SceneError
 from coupling.scene import (AUTO, ImpactSpec, NumericsSpec, OutputSpec, ProjectileSpec, Scene,
                             TargetSpec, load_scene, loads_scene)
+from coupling.sizing import production_dx
 
 SECTIONS = {"projectile": ProjectileSpec, "target": TargetSpec, "impact": ImpactSpec,
             "numerics": NumericsSpec, "output": OutputSpec}
@@ -258,6 +259,8 @@ def test_valid_values_are_read_exactly(case, tmp_path_factory):
         for key, default in defaults(section).items():
             got = getattr(spec, key)
             want = expected.get((section, key), default)
+            if (section, key) == ("target", "dx") and (section, key) not in expected:
+                want = production_dx(scene.projectile.diameter)   # the file left dx out
             if key == "material" and isinstance(got, str):
                 assert got == want
                 continue
