@@ -319,6 +319,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         parts = [f"{row['case']:<24s} {row['status']:<12s}"]
         if isinstance(depth, (int, float)):
             parts.append(f"depth {depth / mm:7.1f} mm")
+        residual = row.get("residual_velocity_m_s")
+        if row["status"] == "perforated" and isinstance(residual, (int, float)):
+            parts.append(f"residual {residual:7.1f} m/s")
         if isinstance(wall, (int, float)):
             parts.append(f"wall {wall:7.1f} s")
         if row.get("error"):

@@ -148,3 +148,25 @@ def test_exit_waits_for_the_margin_and_for_contact_to_end():
     sim.t_touched = sim.t - 1.1 * quiet
     status, message = sim.check()
     assert status == "perforated" and "600.0 m/s" in message
+    # the end time reached with the tail out but a fragment still touching: not a perforation
+    sim.t_touched = sim.t = sc.numerics.end_time
+    status, message = sim.check()
+    assert status == "end_time" and "tail past the rear face" in message
+
+
+def test_cli_runs_a_measured_shot(tmp_path, capsys):
+    """``penetrate run hanchak1992 --velocity V`` (reduced: coarse, a 40 mm slab) prints the
+    residual velocity and writes it to summary.json."""
+    import json
+
+    from coupling.cli import main
+
+    code = main(["run", "hanchak1992", "--velocity", "749", "--dx", "6.35 mm",
+                 "--set", "target.thickness=0.04", "--set", "target.radius=0.1",
+                 "--set", "target.grading=1", "--threads", "1", "--frames", "0", "--no-render",
+                 "--no-progress", "--out", str(tmp_path / "run")])
+    assert code == 0
+    out = capsys.readouterr().out
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["status"] == "perforated"
+    assert f"residual velocity {summary['residual_velocity_m_s']:.1f} m/s (striking 749 m/s)" in out
