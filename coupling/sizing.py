@@ -25,9 +25,9 @@ The rules (``P`` = Forrestal's depth at the striking velocity,
   given explicitly), may be perforated: there the path is the exit path
   ``s = thickness + L + 2 d`` (L the projectile length), which takes the tail one diameter past
   the rear face and then one more diameter of free flight, the exit test of
-  :meth:`coupling.simulation.Simulation.has_left` (``EXIT_MARGIN + EXIT_QUIET`` diameters). The factor 3 then allows a mean velocity down
-  to a third of the striking velocity; a shot that stops in the slab ends ``stopped`` earlier,
-  whatever the end time.
+  :meth:`coupling.simulation.Simulation.has_left` (``EXIT_MARGIN + EXIT_QUIET`` diameters).
+  The factor 3 then allows a mean velocity down to a third of the striking velocity; a shot that
+  stops in the slab ends ``stopped`` earlier, whatever the end time.
 - ``target.dx`` has no ``"auto"``, but a scene file that leaves it out gets the production
   spacing for its projectile, :func:`production_dx`: ``DEFAULT_DX d / DEFAULT_DX_DIAMETER``, the
   same particles per diameter as the grout scene's default spacing.
