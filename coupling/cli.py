@@ -116,7 +116,9 @@ def _add_scene_options(parser: argparse.ArgumentParser, each: str = "") -> None:
                         help=f"do not render final.png{each} at the end")
     parser.add_argument("--end-time", metavar="S",
                         help=f'simulated end time [s]{each} (e.g. 0.0015 or "1.5 ms") or "auto" '
-                             "(3 x Forrestal depth / velocity + 0.2 ms)")
+                             "(3 x Forrestal depth / velocity + 0.2 ms; for a slab thinner "
+                             "than that sizing, 3 x (thickness + length + 2 diameters) / "
+                             "velocity + 0.2 ms)")
 
 
 def _subcommand(sub, name: str, help: str, description: str,
@@ -148,7 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help='striking velocity [m/s] (e.g. 670 or "1.1 km/s"), > 0 and <= 5000')
     run.add_argument("--dx", metavar="M",
                      help='finest particle spacing of the target [m] (e.g. 0.002 or "2 mm"), '
-                          "<= the projectile radius (diameter / 2)")
+                          "<= the projectile radius (diameter / 2); default the scene's "
+                          "(a scene file without target.dx: the grout scene's particles per "
+                          "diameter, coupling.sizing.production_dx)")
     run.add_argument("--projectile", choices=MODELS,
                      help="projectile model: rigid body or elastic finite elements")
     run.add_argument("--out", metavar="DIR", type=Path,
@@ -284,9 +288,14 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
     parts = []
     if status:
         parts.append(f"status {status}")
-    if isinstance(depth, (int, float)):
+    residual = summary.get("residual_velocity_m_s")
+    if status == "perforated" and isinstance(residual, (int, float)):
+        # the depth is the slab's exit, Forrestal's semi-infinite depth no yardstick
+        parts.append(f"residual velocity {residual:.1f} m/s (striking "
+                     f"{summary.get('impact_velocity_m_s', float('nan')):g} m/s)")
+    elif isinstance(depth, (int, float)):
         parts.append(f"depth {depth / mm:.1f} mm")
-    if isinstance(ref, (int, float)):
+    if status != "perforated" and isinstance(ref, (int, float)):
         parts.append(f"Forrestal {ref / mm:.1f} mm")
         if isinstance(depth, (int, float)) and ref > 0:
             parts.append(f"ratio {depth / ref:.3f}")
@@ -310,6 +319,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         parts = [f"{row['case']:<24s} {row['status']:<12s}"]
         if isinstance(depth, (int, float)):
             parts.append(f"depth {depth / mm:7.1f} mm")
+        residual = row.get("residual_velocity_m_s")
+        if row["status"] == "perforated" and isinstance(residual, (int, float)):
+            parts.append(f"residual {residual:7.1f} m/s")
         if isinstance(wall, (int, float)):
             parts.append(f"wall {wall:7.1f} s")
         if row.get("error"):
