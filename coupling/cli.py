@@ -5,8 +5,8 @@ Subcommands::
     penetrate run [SCENE] [--velocity M_S] [--dx M] [--projectile rigid|elastic]
                   [--set section.key=value ...] [--out DIR] [--frames N] [--no-render]
                   [--end-time S] [--threads N] [--resume DIR]
-    penetrate render DIR [--field damage|pressure|equivalent_stress|density|...] [--frame K]
-                  [--out PNG]
+    penetrate render DIR [--field damage|pressure|velocity|equivalent_stress|density|...]
+                  [--frame K] [--out PNG|PDF|SVG] [--crop]
     penetrate mesh ...          (coupling.mesh_cli: mesh a projectile)
     penetrate sweep [SCENE] --velocities M_S[,M_S...] --out DIR [--dx M[,M...]]
                   [--projectile MODEL[,MODEL...]] [--set ...] [--frames N] [--no-render]
@@ -161,18 +161,23 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     render = _subcommand(
-        sub, "render", "render a frame of a run directory to PNG (off-screen)",
+        sub, "render", "render a frame of a run directory to PNG, PDF or SVG",
         "Picture of one frame: the half-section mirrored about the axis, z (depth)\n"
-        "downward, lengths in mm, a colour map of one particle field.",
-        "Fields: damage [-], pressure [MPa], equivalent_stress (von_mises) [MPa], "
-        "density [kg/m^3], or any other particle array stored in the frames.")
+        "downward, lengths in mm, the projectile outlined, a colour map of one particle\n"
+        "field, the striking velocity and the time in the title.",
+        "Fields (colour map): damage [-] (cividis), pressure [MPa] (coolwarm, centred at 0), "
+        "velocity (speed) [m/s], equivalent_stress (von_mises) [MPa], density [kg/m^3], "
+        "plastic_strain (viridis), or any other particle array stored in the frames.")
     render.add_argument("run_dir", metavar="DIR", type=Path, help="a run directory")
     render.add_argument("--field", default="damage",
                         help="particle field to colour by (default damage)")
     render.add_argument("--frame", type=int, default=-1, metavar="K",
                         help="frame index, negative from the end (default -1, the last)")
     render.add_argument("--out", type=Path, metavar="PNG",
-                        help="picture file (default DIR/<field>_<step>.png)")
+                        help="picture file, .png, .pdf or .svg (default DIR/<field>_<step>.png)")
+    render.add_argument("--crop", action="store_true",
+                        help="zoom on the damaged region and the projectile (as final.png) "
+                             "instead of the whole target")
 
     mesh = _subcommand(sub, "mesh", "mesh a projectile (gmsh) and write .msh/.vtu",
                        "Mesh a projectile (tangent or secant ogive, conical, hemispherical or "
@@ -322,9 +327,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_render(args: argparse.Namespace) -> int:
     from .render import render_run
 
-    png = render_run(args.run_dir, field=args.field, frame=args.frame, out_png=args.out)
+    png = render_run(args.run_dir, field=args.field, frame=args.frame, out_png=args.out,
+                     crop=args.crop)
     if png is None:
-        print(f"{PROG}: rendering failed (no working off-screen VTK backend?); the frames in "
+        print(f"{PROG}: rendering failed (is matplotlib installed?); the frames in "
               f"{args.run_dir / 'frames'} open in ParaView", file=sys.stderr)
         return 1
     print(png)

@@ -1,16 +1,23 @@
-"""Off-screen pictures of a run's frames (PyVista), like the paper's Fig. 7.
+"""Pictures of a run's frames (matplotlib, off-screen), like the paper's Fig. 7.
 
 The half-section (r, z) is mirrored about the axis (particles at r and -r, the projectile mesh
 too), z (depth) increases downward, lengths are in mm, and one particle field is colour-mapped
-with a colour bar: damage (default), pressure, equivalent (von Mises) stress, density, or any
-particle array of the frame.
+with a colour bar: damage (default), pressure, speed, equivalent (von Mises) stress, density,
+plastic strain, or any particle array of the frame. The particles are squares of their lattice
+spacing; the projectile is white with a black outline (its mesh's boundary edges,
+the axis left out). The title gives the striking velocity and the time; ``crop`` zooms on the
+damaged region (:func:`damage_box`). Each field has a perceptually uniform colour map of its
+kind (:data:`FIELDS`): sequential for damage, speed and the other magnitudes, diverging and
+centred at zero for the pressure. The format follows the file name: ``.png`` (200 dpi), ``.pdf``
+or ``.svg`` (vector axes and text, the particles rasterised).
 
-VTK can crash the whole process where no OpenGL backend works, so the public entry
-:func:`render_run` renders in a subprocess (``python -m coupling.render ...``) and returns None
-with a logged warning when that fails; it never crashes the caller. :func:`render_frame` is the
-in-process worker (call it only where a crash is acceptable).
+The public entry :func:`render_run` renders in a subprocess (``python -m coupling.render ...``)
+and returns None with a logged warning when that fails, so a broken plotting installation never
+crashes the caller (a run, a sweep). :func:`render_frame` is the in-process worker;
+:func:`draw_frame` builds the figure, :func:`save_figure` writes it and returns the saved
+region, which :func:`pixel_xy` uses to find a point of the plot in the picture.
 
-    penetrate render runs/forrestal_670ms_... --field pressure
+    penetrate render runs/forrestal_670ms_... --field pressure --crop
 """
 
 from __future__ import annotations
@@ -20,8 +27,9 @@ import logging
 import os
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 
@@ -31,30 +39,62 @@ from .units import MPa, mm, ms
 log = logging.getLogger(__name__)
 
 
-#: field name -> (names tried in the frame, colour-bar title, divisor for display)
-FIELDS: dict[str, tuple[tuple[str, ...], str, float]] = {
-    "damage": (("damage",), "damage D [-]", 1.0),
-    "pressure": (("pressure", "p"), "pressure [MPa]", MPa),
-    "equivalent_stress": (("equivalent_stress", "von_mises", "seq"),
-                          "equivalent stress [MPa]", MPa),
-    "density": (("density", "rho"), "density [kg/m^3]", 1.0),
-    "plastic_strain": (("plastic_strain", "eps_p"), "plastic strain [-]", 1.0),
+class FieldStyle(NamedTuple):
+    """How one particle field is shown."""
+
+    names: tuple[str, ...]   # array names tried in the frame
+    label: str               # colour-bar label
+    scale: float             # divisor to display units
+    cmap: str                # matplotlib colour map
+    kind: str                # "unit" (0..1), "sequential" (from 0), "range" (min..max),
+                             # "diverging" (symmetric about 0)
+
+
+#: field name -> its style. Colour maps: cividis (damage; perceptually uniform, readable with a
+#: colour-vision deficiency and in grey), coolwarm (Moreland's diverging map: blue tension,
+#: red compression, light grey at zero), viridis (speed and the other magnitudes).
+FIELDS: dict[str, FieldStyle] = {
+    "damage": FieldStyle(("damage",), "damage $D$ [-]", 1.0, "cividis", "unit"),
+    "pressure": FieldStyle(("pressure", "p"), "pressure $p$ [MPa] (compression > 0)", MPa,
+                           "coolwarm", "diverging"),
+    "velocity": FieldStyle(("velocity", "v"), "speed $|v|$ [m/s]", 1.0, "viridis",
+                           "sequential"),
+    "equivalent_stress": FieldStyle(("equivalent_stress", "von_mises", "seq"),
+                                    "equivalent stress [MPa]", MPa, "viridis", "sequential"),
+    "density": FieldStyle(("density", "rho"), r"density [kg/m$^3$]", 1.0, "viridis", "range"),
+    "plastic_strain": FieldStyle(("plastic_strain", "eps_p"), "plastic strain [-]", 1.0,
+                                 "viridis", "sequential"),
 }
 _ALIASES = {"von_mises": "equivalent_stress", "stress": "equivalent_stress", "p": "pressure",
-            "rho": "density", "eps_p": "plastic_strain"}
+            "rho": "density", "eps_p": "plastic_strain", "speed": "velocity", "v": "velocity"}
+#: style of any other particle array
+_OTHER = FieldStyle((), "", 1.0, "viridis", "range")
+
+#: projectile fill and outline colours
+BODY_FILL = "white"
+BODY_EDGE = "black"
+#: damage above which a particle counts as damaged for ``crop``
+CROP_DAMAGE = 0.3
+#: PNG resolution [dots per inch]
+DPI = 200
+
+
+def field_style(field: str) -> FieldStyle:
+    """The :class:`FieldStyle` of ``field`` (aliases resolved; any other array: viridis)."""
+    return FIELDS.get(_ALIASES.get(field, field), _OTHER)
 
 
 def field_values(point_data: Mapping[str, Any], field: str) -> tuple[np.ndarray, str]:
     """The (N,) values to colour by and the colour-bar title, in display units.
 
-    Known fields (:data:`FIELDS`, aliases von_mises, p, rho, eps_p) are looked up under their
-    frame names; ``equivalent_stress`` is computed from a deviator ``s`` (N, 4) if the frame
-    has no such array; any other name must be a particle array (vectors shown as magnitudes).
-    Raises :class:`OutputError` naming the available fields.
+    Known fields (:data:`FIELDS`, aliases von_mises, stress, p, rho, eps_p, speed, v) are looked
+    up under their frame names; ``equivalent_stress`` is computed from a deviator ``s`` (N, 4)
+    if the frame has no such array; any other name must be a particle array (vectors shown as
+    magnitudes). Raises :class:`OutputError` naming the available fields.
     """
     key = _ALIASES.get(field, field)
     if key in FIELDS:
-        names, title, scale = FIELDS[key]
+        names, title, scale = FIELDS[key][:3]
         for name in names:
             if name in point_data:
                 return _scalar(point_data[name]) / scale, title
@@ -62,7 +102,7 @@ def field_values(point_data: Mapping[str, Any], field: str) -> tuple[np.ndarray,
             s = np.asarray(point_data["s"], dtype=float)
             j2 = 0.5 * (s[:, 0] ** 2 + s[:, 1] ** 2 + s[:, 2] ** 2) + s[:, 3] ** 2
             return np.sqrt(3.0 * j2) / scale, title
-    elif field in point_data:
+    if field in point_data:
         return _scalar(point_data[field]), field
     available = sorted(point_data)
     raise OutputError(f"field = {field!r} is not in the frame: available fields are "
@@ -74,7 +114,7 @@ def _scalar(values: Any) -> np.ndarray:
     return a if a.ndim == 1 else np.linalg.norm(a.reshape(len(a), -1), axis=1)
 
 
-#: Squares are drawn this much larger than the particle spacing (see render_frame).
+#: Squares are drawn this much larger than the particle spacing (see draw_frame).
 GLYPH_OVERLAP = 1.2
 
 
@@ -93,80 +133,234 @@ def _spacing(xy: np.ndarray) -> np.ndarray:
     return np.where(d > 0, d, np.median(d[d > 0]) if np.any(d > 0) else 1e-3)
 
 
+class Body(NamedTuple):
+    """The projectile mesh as drawn: corner nodes of each cell and the outline."""
+
+    points: np.ndarray     # (n, 2) node positions (r, z) [m]
+    cells: np.ndarray      # (ne, k) corner node indices, k = 3 (triangles) or 4 (quads)
+    outline: np.ndarray    # (m, 2) node index pairs of the boundary edges off the axis
+
+
+def read_body(vtu: str | Path) -> Body:
+    """The projectile of a frame (frames/projectile_*.vtu): its cells and outline.
+
+    Quadratic cells are drawn by their corners; eroded elements (cell array ``eroded``
+    > 0) are left out. The outline is every edge of exactly one cell, without the edges on the
+    axis (r = 0), so that the mirrored halves show as one section.
+    """
+    import meshio
+
+    mesh = meshio.read(vtu)
+    points = np.asarray(mesh.points[:, :2], dtype=float)
+    corners = {"triangle": 3, "triangle6": 3, "quad": 4, "quad8": 4, "quad9": 4}
+    cells = np.zeros((0, 3), np.int64)
+    for k, block in enumerate(mesh.cells):               # one block: the body's element type
+        if block.type in corners:
+            cells = np.asarray(block.data[:, :corners[block.type]], dtype=np.int64)
+            eroded = mesh.cell_data.get("eroded")
+            if eroded is not None:
+                cells = cells[np.asarray(eroded[k]).ravel() <= 0]
+            break
+    edges = np.sort(np.stack([cells, np.roll(cells, -1, axis=1)], axis=-1).reshape(-1, 2), axis=1)
+    unique, counts = np.unique(edges, axis=0, return_counts=True)
+    boundary = unique[counts == 1]
+    size = float(np.ptp(points, axis=0).max()) if len(points) else 1.0
+    on_axis = np.all(np.abs(points[boundary, 0]) < 1e-6 * size, axis=1)
+    return Body(points, cells, boundary[~on_axis])
+
+
+def damage_box(rz: np.ndarray, damage: np.ndarray | None, body: Body | None,
+               threshold: float = CROP_DAMAGE) -> tuple[float, float, float]:
+    """The damaged region to crop to: (r_max, z_min, z_max) [m].
+
+    The box holds the particles with ``damage >= threshold`` that are still below the struck
+    face (z >= 0; the ejecta above it show in the margin), the struck face itself and the whole
+    projectile, widened by a margin of 10 % of its larger side, at least the projectile's
+    radius. Without a damage array or damaged particles it is the projectile's box with the
+    margin. (The picture then clips it to what there is to show.)
+    """
+    r_max, z_min, z_max = 0.0, 0.0, 0.0
+    if damage is not None:
+        hit = (damage >= threshold) & (rz[:, 1] >= 0.0)
+        if np.any(hit):
+            r_max = float(np.abs(rz[hit, 0]).max())
+            z_max = float(rz[hit, 1].max())
+    margin = 0.1 * max(2.0 * r_max, z_max - z_min)
+    if body is not None and len(body.points):
+        radius = float(np.abs(body.points[:, 0]).max())
+        r_max = max(r_max, radius)
+        z_min = min(z_min, float(body.points[:, 1].min()))
+        z_max = max(z_max, float(body.points[:, 1].max()))
+        margin = max(0.1 * max(2.0 * r_max, z_max - z_min), radius)
+    return r_max + margin, z_min - margin, z_max + margin
+
+
+def _limits(values: np.ndarray, kind: str) -> tuple[float, float, str]:
+    """Colour limits and the colour bar's ``extend`` for the values shown.
+
+    unit: 0..1; sequential: 0 .. the 99.5th percentile; diverging: -q .. q, q the 99.5th
+    percentile of |value|; range: min..max. ``extend`` marks values beyond the limits.
+    """
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return 0.0, 1.0, "neither"
+    if kind == "unit":
+        lo, hi = 0.0, 1.0
+    elif kind == "diverging":
+        hi = float(np.percentile(np.abs(finite), 99.5)) or float(np.abs(finite).max()) or 1.0
+        lo = -hi
+    elif kind == "sequential":
+        lo = min(0.0, float(finite.min()))
+        hi = float(np.percentile(finite, 99.5)) or float(finite.max()) or 1.0
+    else:
+        lo, hi = float(finite.min()), float(finite.max())
+        if lo == hi:
+            lo, hi = lo - 0.5, hi + 0.5
+    below, above = finite.min() < lo - 1e-12 * abs(lo), finite.max() > hi + 1e-12 * abs(hi)
+    extend = {(False, False): "neither", (True, False): "min", (False, True): "max",
+              (True, True): "both"}[(bool(below), bool(above))]
+    return lo, hi, extend
+
+
+def draw_frame(rz: np.ndarray, point_data: Mapping[str, Any], field: str,
+               body: Body | None = None, mirror: bool = True, crop: bool = False,
+               time: float | None = None, velocity: float | None = None,
+               height_in: float = 5.5):
+    """The figure of one frame: ``(figure, axes)`` (a matplotlib Figure, no pyplot state).
+
+    rz : (N, 2) particle positions (r, z) [m]; point_data : the frame's particle arrays (SI).
+    field : see :func:`field_values`; body : the projectile (:func:`read_body`) or None.
+    mirror : draw r and -r (the full section through the axis), as the paper's Fig. 7.
+    crop : show the damaged region (:func:`damage_box`) instead of everything.
+    time, velocity : simulated time [s] and striking velocity [m/s] for the title.
+    height_in : the plot's height [in] (the width follows from the shape shown).
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.colors import Normalize
+    from matplotlib.figure import Figure
+
+    values, label = field_values(point_data, field)
+    style = field_style(field)
+    rz = np.asarray(rz, dtype=float)
+    if "dx0" in point_data:
+        size = np.asarray(point_data["dx0"], dtype=float)
+    else:
+        size = _spacing(rz)
+    # the squares' sides are the particle spacing; the stretched cells at lattice edges and
+    # level transitions would show white seams that look like cracks, so the squares overlap by
+    # GLYPH_OVERLAP (a real opening between particles is larger)
+    half = 0.5 * GLYPH_OVERLAP * size / mm
+    sides = (1.0, -1.0) if mirror else (1.0,)
+    # everything there is to show: the squares and the projectile with a thin pad [m]
+    pad = float(half.max()) * mm if len(half) else 0.0
+    allp = np.vstack([rz] + ([body.points] if body is not None and len(body.points) else []))
+    r_box = float(np.abs(allp[:, 0]).max()) + pad
+    z_lo, z_hi = float(allp[:, 1].min()) - pad, float(allp[:, 1].max()) + pad
+    if crop:
+        damage = point_data.get("damage")
+        r_dmg, z_dmg_lo, z_dmg_hi = damage_box(rz, None if damage is None else
+                                               np.asarray(damage, dtype=float), body)
+        r_box, z_lo, z_hi = min(r_box, r_dmg), max(z_lo, z_dmg_lo), min(z_hi, z_dmg_hi)
+    x_lim = (-r_box / mm if mirror else 0.0, r_box / mm)
+    z_lim = (z_lo / mm, z_hi / mm)
+    shown = ((np.abs(rz[:, 0]) - size <= r_box) & (rz[:, 1] + size >= z_lo)
+             & (rz[:, 1] - size <= z_hi))
+    lo, hi, extend = _limits(values[shown] if np.any(shown) else values, style.kind)
+
+    width = x_lim[1] - x_lim[0]
+    height = z_lim[1] - z_lim[0]
+    plot_w = float(np.clip(height_in * width / height, 1.6, 2.2 * height_in))
+    plot_h = min(height_in, plot_w * height / width)
+    fig = Figure(figsize=(plot_w + 2.0, plot_h + 1.2), layout="constrained")
+    FigureCanvasAgg(fig)                                  # off-screen, no pyplot
+    ax = fig.add_subplot()
+    x, z = rz[shown, 0] / mm, rz[shown, 1] / mm
+    h = half[shown]
+    square = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    verts = np.concatenate([np.stack([s * x, z], axis=-1)[:, None, :]
+                            + square[None, :, :] * h[:, None, None] for s in sides])
+    squares = PolyCollection(verts, array=np.tile(values[shown], len(sides)), cmap=style.cmap,
+                             norm=Normalize(lo, hi), edgecolors="none", antialiased=False,
+                             rasterized=True)
+    ax.add_collection(squares)
+    if body is not None and len(body.cells):
+        pts = body.points / mm
+        for s in sides:
+            xy = pts * np.array([s, 1.0])
+            ax.add_collection(PolyCollection(xy[body.cells], facecolors=BODY_FILL,
+                                             edgecolors=BODY_FILL, linewidths=0.5,
+                                             antialiased=False, zorder=3))   # no seams
+            ax.add_collection(LineCollection(xy[body.outline], colors=BODY_EDGE, linewidths=1.2,
+                                             capstyle="round", zorder=4))
+    ax.set_xlim(*x_lim)
+    ax.set_ylim(z_lim[1], z_lim[0])                      # depth downward
+    ax.set_aspect("equal")
+    ax.set_xlabel("r [mm]")
+    ax.set_ylabel("depth z [mm]")
+    ax.tick_params(direction="out")
+    fig.colorbar(squares, ax=ax, label=label or field, extend=extend, shrink=0.9,
+                 aspect=max(12.0, 25.0 * plot_h / 5.5))
+    parts = []
+    if velocity is not None:
+        parts.append(f"$v_0$ = {velocity:.0f} m/s")
+    if time is not None:
+        parts.append(f"$t$ = {time / ms:.3f} ms")
+    if parts:
+        ax.set_title(", ".join(parts), fontsize="medium")
+    return fig, ax
+
+
+def save_figure(fig, out: str | Path, dpi: int = DPI, pad_in: float = 0.06):
+    """Write ``fig`` to ``out`` (format from the suffix) cut to its drawn extent plus
+    ``pad_in`` [in]; returns that region (a matplotlib Bbox in inches, see :func:`pixel_xy`)."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.set_dpi(dpi)
+    fig.canvas.draw()                                   # constrained layout is done at a draw
+    bbox = fig.get_tightbbox(fig.canvas.get_renderer()).padded(pad_in)
+    fig.savefig(out, dpi=dpi, bbox_inches=bbox, facecolor="white")
+    return bbox
+
+
+def pixel_xy(ax, bbox, xy_mm: np.ndarray, dpi: int = DPI) -> np.ndarray:
+    """(column, row) pixel indices in the saved picture of plot points ``xy_mm`` (k, 2) [mm]
+    (``bbox`` as :func:`save_figure` returned it, the same ``dpi``)."""
+    disp = ax.transData.transform(np.asarray(xy_mm, dtype=float))     # pixels of the figure
+    fig_dpi = ax.figure.dpi
+    col = (disp[:, 0] / fig_dpi - bbox.x0) * dpi
+    row = (bbox.y1 - disp[:, 1] / fig_dpi) * dpi
+    return np.column_stack([col, row])
+
+
 def render_frame(vtu_particles: str | Path, vtu_projectile: str | Path | None, field: str,
                  out_png: str | Path, mirror: bool = True, time: float | None = None,
-                 window_size: tuple[int, int] = (900, 1200)) -> Path:
-    """Render one frame to ``out_png`` in this process (PyVista, off-screen).
+                 velocity: float | None = None, crop: bool = False) -> Path:
+    """Render one frame to ``out_png`` (.png, .pdf or .svg) in this process.
 
     vtu_particles : frames/particles_*.vtu (points (r, z, 0) [m], particle arrays).
     vtu_projectile : frames/projectile_*.vtu or None.
-    field : see :func:`field_values`.
-    mirror : draw r and -r (the full section through the axis), as the paper's Fig. 7.
-    time : simulated time [s] for the title.
+    The other arguments as :func:`draw_frame`'s.
     """
     import meshio
-    import pyvista as pv
 
-    pv.OFF_SCREEN = True
     parts = meshio.read(vtu_particles)
-    values, title = field_values(parts.point_data, field)
-    rz = parts.points[:, :2] / mm                         # (N, 2) [mm]
-    if "dx0" in parts.point_data:
-        size = np.asarray(parts.point_data["dx0"], dtype=float) / mm
-    else:
-        size = _spacing(parts.points[:, :2]) / mm
-    # sqrt(area) under-sizes the stretched cells at lattice edges and level transitions, which
-    # showed as white lines that look like cracks; overlapping the squares by GLYPH_OVERLAP hides
-    # those (a real opening between particles is larger)
-    size = size * GLYPH_OVERLAP
-    sides = (1.0, -1.0) if mirror else (1.0,)
-    # plot coordinates: X = +-r [mm], Y = z [mm] (depth), viewed with Y pointing down
-    pts = np.vstack([np.column_stack([s * rz[:, 0], rz[:, 1], np.zeros(len(rz))])
-                     for s in sides])
-    cloud = pv.PolyData(pts)
-    cloud.point_data[title] = np.tile(values, len(sides))
-    cloud.point_data["size"] = np.tile(size, len(sides))
-    squares = cloud.glyph(geom=pv.Plane(i_size=1.0, j_size=1.0), scale="size", orient=False)
-
-    plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
-    plotter.set_background("white")
-    finite = values[np.isfinite(values)]
-    clim = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-    if _ALIASES.get(field, field) == "damage":
-        clim = (0.0, 1.0)                                   # the paper's damage scale
-    elif clim[0] == clim[1]:
-        clim = (clim[0] - 0.5, clim[1] + 0.5)
-    plotter.add_mesh(squares, scalars=title, cmap="jet", clim=clim, lighting=False,
-                     scalar_bar_args=dict(title=title, color="black", vertical=True,
-                                          position_x=0.86, position_y=0.15, height=0.7,
-                                          width=0.06, fmt="%.3g"))
+    body = None
     if vtu_projectile is not None and Path(vtu_projectile).is_file():
-        body = pv.read(str(vtu_projectile))
-        for s in sides:
-            part = body.copy()
-            part.points = np.column_stack([s * part.points[:, 0] / mm, part.points[:, 1] / mm,
-                                           np.full(part.n_points, -0.01)])   # in front
-            plotter.add_mesh(part, color="lightgrey", show_edges=True, edge_color="dimgrey",
-                             line_width=0.5, lighting=False)
-    label = field if time is None else f"{field}, t = {time / ms:.3f} ms"
-    plotter.add_text(label, position="upper_left", font_size=12, color="black")
-    plotter.show_bounds(xtitle="r [mm]", ytitle="depth z [mm]", ztitle="", color="black",
-                        grid=False, location="outer", ticks="outside", font_size=10,
-                        show_zaxis=False, show_zlabels=False)
-    # z (depth) downward: look along +Z from below with -Y up.
-    bounds = squares.bounds
-    cx, cy = 0.5 * (bounds[0] + bounds[1]), 0.5 * (bounds[2] + bounds[3])
-    plotter.camera.focal_point = (cx, cy, 0.0)
-    plotter.camera.position = (cx, cy, -1000.0)
-    plotter.camera.up = (0.0, -1.0, 0.0)
-    plotter.camera.parallel_projection = True
-    plotter.reset_camera()
-    plotter.camera.zoom(0.9)
-    out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    plotter.screenshot(str(out_png))
-    plotter.close()
-    return out_png
+        body = read_body(vtu_projectile)
+    fig, _ = draw_frame(parts.points[:, :2], parts.point_data, field, body=body, mirror=mirror,
+                        crop=crop, time=time, velocity=velocity)
+    save_figure(fig, out_png)
+    return Path(out_png)
+
+
+def _run_velocity(run_dir: Path) -> float | None:
+    """The striking velocity [m/s] from the run's scene.toml, None if it cannot be read."""
+    try:
+        with open(run_dir / "scene.toml", "rb") as f:
+            return float(tomllib.load(f)["impact"]["velocity"])
+    except (OSError, KeyError, TypeError, ValueError, tomllib.TOMLDecodeError):
+        return None
 
 
 def _frames(run_dir: Path) -> list[tuple[float | None, Path]]:
@@ -181,13 +375,17 @@ def _frames(run_dir: Path) -> list[tuple[float | None, Path]]:
 
 
 def render_run(run_dir: str | Path, field: str = "damage", frame: int = -1,
-               out_png: str | Path | None = None, timeout: float = 300.0) -> Path | None:
-    """Render frame ``frame`` of ``run_dir`` to a PNG in a subprocess; never crashes the caller.
+               out_png: str | Path | None = None, crop: bool = False,
+               timeout: float = 300.0) -> Path | None:
+    """Render frame ``frame`` of ``run_dir`` to a picture in a subprocess; never crashes the
+    caller.
 
-    run_dir : a run directory (``frames/particles_*.vtu`` and ``frames/particles.pvd``).
+    run_dir : a run directory (``frames/particles_*.vtu`` and ``frames/particles.pvd``; the
+        striking velocity for the title from its ``scene.toml``).
     field : particle field (see :func:`field_values`); checked here, before the subprocess.
     frame : index into the frames in time order (negative from the end).
-    out_png : the picture (default ``run_dir/<field>_<step>.png``).
+    out_png : the picture, .png, .pdf or .svg (default ``run_dir/<field>_<step>.png``).
+    crop : zoom on the damaged region (:func:`damage_box`; final.png does).
 
     Returns the PNG path, or None (with a logged warning) when the rendering subprocess fails.
     Raises :class:`OutputError` for a missing run directory or frame or an unknown field.
@@ -215,7 +413,12 @@ def render_run(run_dir: str | Path, field: str = "damage", frame: int = -1,
         cmd += ["--projectile", str(projectile)]
     if time is not None:
         cmd += ["--time", repr(time)]
-    env = dict(os.environ, PYVISTA_OFF_SCREEN="true")
+    velocity = _run_velocity(run_dir)
+    if velocity is not None:
+        cmd += ["--velocity", repr(velocity)]
+    if crop:
+        cmd.append("--crop")
+    env = dict(os.environ, MPLBACKEND="Agg")
     try:
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     except (OSError, subprocess.TimeoutExpired) as exc:
@@ -230,7 +433,8 @@ def render_run(run_dir: str | Path, field: str = "damage", frame: int = -1,
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m coupling.render PARTICLES.vtu [--projectile P.vtu] --field F --out PNG``."""
+    """``python -m coupling.render PARTICLES.vtu [--projectile P.vtu] --field F --out PNG
+    [--time S] [--velocity M_S] [--crop] [--no-mirror]``."""
     parser = argparse.ArgumentParser(prog="python -m coupling.render",
                                      description="Render one frame (worker of render_run).")
     parser.add_argument("particles", type=Path)
@@ -238,11 +442,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--field", default="damage")
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--time", type=float)
+    parser.add_argument("--velocity", type=float)
+    parser.add_argument("--crop", action="store_true")
     parser.add_argument("--no-mirror", action="store_true")
     args = parser.parse_args(argv)
     try:
         render_frame(args.particles, args.projectile, args.field, args.out,
-                     mirror=not args.no_mirror, time=args.time)
+                     mirror=not args.no_mirror, time=args.time, velocity=args.velocity,
+                     crop=args.crop)
     except OutputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -552,9 +552,9 @@ def run_scene(scene, out_dir: str | Path, resume: bool = False, progress: bool =
         from .render import render_run
 
         png = render_run(writer.out_dir, field="damage", frame=-1,
-                         out_png=Path(writer.out_dir) / "final.png")
+                         out_png=Path(writer.out_dir) / "final.png", crop=True)
         if png is None:
-            log.warning("final.png was not rendered (no working off-screen VTK backend)")
+            log.warning("final.png was not rendered (the rendering subprocess failed)")
     return summary
 
 
