@@ -78,6 +78,9 @@ CROP_DAMAGE = 0.3
 #: PNG resolution [dots per inch]
 DPI = 200
 
+#: a view (r_max, z_min, z_max) [m]: r in [-r_max, r_max] (mirrored), z in [z_min, z_max]
+Box = tuple[float, float, float]
+
 
 def field_style(field: str) -> FieldStyle:
     """The :class:`FieldStyle` of ``field`` (aliases resolved; any other array: viridis)."""
@@ -138,7 +141,7 @@ class Body(NamedTuple):
 
     points: np.ndarray     # (n, 2) node positions (r, z) [m]
     cells: np.ndarray      # (ne, k) corner node indices, k = 3 (triangles) or 4 (quads)
-    outline: np.ndarray    # (m, 2) node index pairs of the boundary edges off the axis
+    outline: list[np.ndarray]   # polylines of node indices: the boundary off the axis
 
 
 def read_body(vtu: str | Path) -> Body:
@@ -146,7 +149,8 @@ def read_body(vtu: str | Path) -> Body:
 
     Quadratic cells are drawn by their corners; eroded elements (cell array ``eroded``
     > 0) are left out. The outline is every edge of exactly one cell, without the edges on the
-    axis (r = 0), so that the mirrored halves show as one section.
+    axis (r = 0), so that the mirrored halves show as one section, chained into polylines
+    (drawn as one line each, without beads at the joints).
     """
     import meshio
 
@@ -166,7 +170,33 @@ def read_body(vtu: str | Path) -> Body:
     boundary = unique[counts == 1]
     size = float(np.ptp(points, axis=0).max()) if len(points) else 1.0
     on_axis = np.all(np.abs(points[boundary, 0]) < 1e-6 * size, axis=1)
-    return Body(points, cells, boundary[~on_axis])
+    return Body(points, cells, _chains(boundary[~on_axis]))
+
+
+def _chains(edges: np.ndarray) -> list[np.ndarray]:
+    """The edges (m, 2) joined into polylines of node indices: each from an end (a node of one
+    edge) or, for a closed loop, from any node, as far as the edges go."""
+    neighbours: dict[int, list[tuple[int, int]]] = {}
+    for k, (a, b) in enumerate(edges.tolist()):
+        neighbours.setdefault(a, []).append((b, k))
+        neighbours.setdefault(b, []).append((a, k))
+    used = np.zeros(len(edges), dtype=bool)
+
+    def step(node):
+        return next(((b, k) for b, k in neighbours[node] if not used[k]), None)
+
+    chains = []
+    ends = [n for n, nb in neighbours.items() if len(nb) == 1]
+    for start in ends + list(neighbours):
+        while (nxt := step(start)) is not None:
+            chain = [start]
+            while nxt is not None:
+                node, k = nxt
+                used[k] = True
+                chain.append(node)
+                nxt = step(node)
+            chains.append(np.array(chain, dtype=np.int64))
+    return chains
 
 
 def damage_box(rz: np.ndarray, damage: np.ndarray | None, body: Body | None,
@@ -222,92 +252,129 @@ def _limits(values: np.ndarray, kind: str) -> tuple[float, float, str]:
     return lo, hi, extend
 
 
-def draw_frame(rz: np.ndarray, point_data: Mapping[str, Any], field: str,
-               body: Body | None = None, mirror: bool = True, crop: bool = False,
-               time: float | None = None, velocity: float | None = None,
-               height_in: float = 5.5):
-    """The figure of one frame: ``(figure, axes)`` (a matplotlib Figure, no pyplot state).
+def _half_sizes(rz: np.ndarray, point_data: Mapping[str, Any]) -> np.ndarray:
+    """(N,) half side [m] of each particle's square: the particle spacing (``dx0``, else
+    :func:`_spacing`) times :data:`GLYPH_OVERLAP` over 2. The stretched cells at lattice edges
+    and level transitions would show white seams that look like cracks, so the squares overlap
+    (a real opening between particles is larger)."""
+    size = (np.asarray(point_data["dx0"], dtype=float) if "dx0" in point_data
+            else _spacing(rz))
+    return 0.5 * GLYPH_OVERLAP * size
+
+
+def view_box(rz: np.ndarray, point_data: Mapping[str, Any], body: Body | None = None,
+             crop: bool | Box = False) -> Box:
+    """What a picture shows: everything (the squares and the projectile), or with ``crop``
+    the damaged region (:func:`damage_box`), or the given box; never more than there is."""
+    rz = np.asarray(rz, dtype=float)
+    half = _half_sizes(rz, point_data)
+    pad = float(half.max()) if len(half) else 0.0
+    allp = np.vstack([rz] + ([body.points] if body is not None and len(body.points) else []))
+    box = (float(np.abs(allp[:, 0]).max()) + pad, float(allp[:, 1].min()) - pad,
+           float(allp[:, 1].max()) + pad)
+    if crop is True:
+        damage = point_data.get("damage")
+        crop = damage_box(rz, None if damage is None else np.asarray(damage, dtype=float), body)
+    if crop is False or crop is None:
+        return box
+    r_box, z_lo, z_hi = (float(c) for c in crop)
+    return min(box[0], r_box), max(box[1], z_lo), min(box[2], z_hi)
+
+
+def draw_section(ax, rz: np.ndarray, point_data: Mapping[str, Any], field: str,
+                 body: Body | None = None, mirror: bool = True, crop: bool | Box = False,
+                 clim: tuple[float, float] | None = None):
+    """Draw one frame's section on the matplotlib axes ``ax``; returns the particles'
+    collection (for a colour bar) and the colour bar's ``extend``.
 
     rz : (N, 2) particle positions (r, z) [m]; point_data : the frame's particle arrays (SI).
     field : see :func:`field_values`; body : the projectile (:func:`read_body`) or None.
     mirror : draw r and -r (the full section through the axis), as the paper's Fig. 7.
-    crop : show the damaged region (:func:`damage_box`) instead of everything.
-    time, velocity : simulated time [s] and striking velocity [m/s] for the title.
-    height_in : the plot's height [in] (the width follows from the shape shown).
+    crop : False (everything), True (the damaged region) or a :data:`Box` (:func:`view_box`).
+    clim : colour limits in display units (default: from the field's kind, :func:`_limits`).
+    Lengths on the axes are in mm, the depth z downward, the aspect ratio 1.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.collections import LineCollection, PolyCollection
     from matplotlib.colors import Normalize
-    from matplotlib.figure import Figure
 
-    values, label = field_values(point_data, field)
+    values, _ = field_values(point_data, field)
     style = field_style(field)
     rz = np.asarray(rz, dtype=float)
-    if "dx0" in point_data:
-        size = np.asarray(point_data["dx0"], dtype=float)
-    else:
-        size = _spacing(rz)
-    # the squares' sides are the particle spacing; the stretched cells at lattice edges and
-    # level transitions would show white seams that look like cracks, so the squares overlap by
-    # GLYPH_OVERLAP (a real opening between particles is larger)
-    half = 0.5 * GLYPH_OVERLAP * size / mm
-    sides = (1.0, -1.0) if mirror else (1.0,)
-    # everything there is to show: the squares and the projectile with a thin pad [m]
-    pad = float(half.max()) * mm if len(half) else 0.0
-    allp = np.vstack([rz] + ([body.points] if body is not None and len(body.points) else []))
-    r_box = float(np.abs(allp[:, 0]).max()) + pad
-    z_lo, z_hi = float(allp[:, 1].min()) - pad, float(allp[:, 1].max()) + pad
-    if crop:
-        damage = point_data.get("damage")
-        r_dmg, z_dmg_lo, z_dmg_hi = damage_box(rz, None if damage is None else
-                                               np.asarray(damage, dtype=float), body)
-        r_box, z_lo, z_hi = min(r_box, r_dmg), max(z_lo, z_dmg_lo), min(z_hi, z_dmg_hi)
-    x_lim = (-r_box / mm if mirror else 0.0, r_box / mm)
-    z_lim = (z_lo / mm, z_hi / mm)
-    shown = ((np.abs(rz[:, 0]) - size <= r_box) & (rz[:, 1] + size >= z_lo)
-             & (rz[:, 1] - size <= z_hi))
+    half = _half_sizes(rz, point_data)
+    r_box, z_lo, z_hi = view_box(rz, point_data, body, crop)
+    shown = ((np.abs(rz[:, 0]) - 2 * half <= r_box) & (rz[:, 1] + 2 * half >= z_lo)
+             & (rz[:, 1] - 2 * half <= z_hi))
     lo, hi, extend = _limits(values[shown] if np.any(shown) else values, style.kind)
-
-    width = x_lim[1] - x_lim[0]
-    height = z_lim[1] - z_lim[0]
-    plot_w = float(np.clip(height_in * width / height, 1.6, 2.2 * height_in))
-    plot_h = min(height_in, plot_w * height / width)
-    fig = Figure(figsize=(plot_w + 2.0, plot_h + 1.2), layout="constrained")
-    FigureCanvasAgg(fig)                                  # off-screen, no pyplot
-    ax = fig.add_subplot()
-    x, z = rz[shown, 0] / mm, rz[shown, 1] / mm
-    h = half[shown]
+    if clim is not None:
+        lo, hi = clim
+        extend = "neither"
+    sides = (1.0, -1.0) if mirror else (1.0,)
+    x, z, h = rz[shown, 0] / mm, rz[shown, 1] / mm, half[shown] / mm
     square = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
-    verts = np.concatenate([np.stack([s * x, z], axis=-1)[:, None, :]
-                            + square[None, :, :] * h[:, None, None] for s in sides])
+    verts = np.concatenate([np.stack([sd * x, z], axis=-1)[:, None, :]
+                            + square[None, :, :] * h[:, None, None] for sd in sides])
     squares = PolyCollection(verts, array=np.tile(values[shown], len(sides)), cmap=style.cmap,
                              norm=Normalize(lo, hi), edgecolors="none", antialiased=False,
                              rasterized=True)
     ax.add_collection(squares)
     if body is not None and len(body.cells):
         pts = body.points / mm
-        for s in sides:
-            xy = pts * np.array([s, 1.0])
+        for sd in sides:
+            xy = pts * np.array([sd, 1.0])
             ax.add_collection(PolyCollection(xy[body.cells], facecolors=BODY_FILL,
                                              edgecolors=BODY_FILL, linewidths=0.5,
                                              antialiased=False, zorder=3))   # no seams
-            ax.add_collection(LineCollection(xy[body.outline], colors=BODY_EDGE, linewidths=1.2,
-                                             capstyle="round", zorder=4))
-    ax.set_xlim(*x_lim)
-    ax.set_ylim(z_lim[1], z_lim[0])                      # depth downward
+            ax.add_collection(LineCollection([xy[c] for c in body.outline], colors=BODY_EDGE,
+                                             linewidths=1.2, capstyle="round",
+                                             joinstyle="round", zorder=4))
+    ax.set_xlim(-r_box / mm if mirror else 0.0, r_box / mm)
+    ax.set_ylim(z_hi / mm, z_lo / mm)                    # depth downward
     ax.set_aspect("equal")
     ax.set_xlabel("r [mm]")
     ax.set_ylabel("depth z [mm]")
     ax.tick_params(direction="out")
-    fig.colorbar(squares, ax=ax, label=label or field, extend=extend, shrink=0.9,
-                 aspect=max(12.0, 25.0 * plot_h / 5.5))
+    return squares, extend
+
+
+def shot_title(velocity: float | None = None, time: float | None = None) -> str:
+    """``"$v_0$ = 670 m/s, $t$ = 0.903 ms"`` (velocity [m/s], time [s]; either may be None)."""
     parts = []
     if velocity is not None:
         parts.append(f"$v_0$ = {velocity:.0f} m/s")
     if time is not None:
         parts.append(f"$t$ = {time / ms:.3f} ms")
-    if parts:
-        ax.set_title(", ".join(parts), fontsize="medium")
+    return ", ".join(parts)
+
+
+def draw_frame(rz: np.ndarray, point_data: Mapping[str, Any], field: str,
+               body: Body | None = None, mirror: bool = True, crop: bool | Box = False,
+               time: float | None = None, velocity: float | None = None,
+               height_in: float = 5.5):
+    """The figure of one frame: ``(figure, axes)`` (a matplotlib Figure, no pyplot state):
+    :func:`draw_section` with a colour bar and the title :func:`shot_title`.
+
+    time, velocity : simulated time [s] and striking velocity [m/s] for the title.
+    height_in : the plot's height [in] (the width follows from the shape shown).
+    The other arguments as :func:`draw_section`'s.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    _, label = field_values(point_data, field)
+    r_box, z_lo, z_hi = view_box(rz, point_data, body, crop)
+    width, height = (2.0 if mirror else 1.0) * r_box, z_hi - z_lo
+    plot_w = float(np.clip(height_in * width / height, 1.6, 2.2 * height_in))
+    plot_h = min(height_in, plot_w * height / width)
+    fig = Figure(figsize=(plot_w + 2.0, plot_h + 1.2), layout="constrained")
+    FigureCanvasAgg(fig)                                  # off-screen, no pyplot
+    ax = fig.add_subplot()
+    squares, extend = draw_section(ax, rz, point_data, field, body=body, mirror=mirror,
+                                   crop=(r_box, z_lo, z_hi))
+    fig.colorbar(squares, ax=ax, label=label or field, extend=extend, shrink=0.9,
+                 aspect=max(12.0, 25.0 * plot_h / 5.5))
+    title = shot_title(velocity, time)
+    if title:
+        ax.set_title(title, fontsize="medium")
     return fig, ax
 
 
@@ -333,23 +400,37 @@ def pixel_xy(ax, bbox, xy_mm: np.ndarray, dpi: int = DPI) -> np.ndarray:
     return np.column_stack([col, row])
 
 
-def render_frame(vtu_particles: str | Path, vtu_projectile: str | Path | None, field: str,
-                 out_png: str | Path, mirror: bool = True, time: float | None = None,
-                 velocity: float | None = None, crop: bool = False) -> Path:
-    """Render one frame to ``out_png`` (.png, .pdf or .svg) in this process.
+def read_frame(vtu_particles: str | Path, with_body: bool = True
+               ) -> tuple[np.ndarray, dict[str, np.ndarray], Body | None]:
+    """One frame's particles and projectile: ``(rz (N, 2) [m], particle arrays, Body or None)``.
 
-    vtu_particles : frames/particles_*.vtu (points (r, z, 0) [m], particle arrays).
-    vtu_projectile : frames/projectile_*.vtu or None.
-    The other arguments as :func:`draw_frame`'s.
+    vtu_particles : frames/particles_*.vtu; the projectile is the frames/projectile_*.vtu of the
+    same step beside it (None without one, or without ``with_body``).
     """
     import meshio
 
+    vtu_particles = Path(vtu_particles)
+    projectile = vtu_particles.with_name(vtu_particles.name.replace("particles_", "projectile_"))
     parts = meshio.read(vtu_particles)
+    body = read_body(projectile) if with_body and projectile.is_file() else None
+    return np.asarray(parts.points[:, :2], dtype=float), dict(parts.point_data), body
+
+
+def render_frame(vtu_particles: str | Path, vtu_projectile: str | Path | None, field: str,
+                 out_png: str | Path, mirror: bool = True, time: float | None = None,
+                 velocity: float | None = None, crop: bool | Box = False) -> Path:
+    """Render one frame to ``out_png`` (.png, .pdf or .svg) in this process.
+
+    vtu_particles : frames/particles_*.vtu (points (r, z, 0) [m], particle arrays).
+    vtu_projectile : frames/projectile_*.vtu or None (none drawn).
+    The other arguments as :func:`draw_frame`'s.
+    """
+    rz, point_data, _ = read_frame(vtu_particles, with_body=False)
     body = None
     if vtu_projectile is not None and Path(vtu_projectile).is_file():
         body = read_body(vtu_projectile)
-    fig, _ = draw_frame(parts.points[:, :2], parts.point_data, field, body=body, mirror=mirror,
-                        crop=crop, time=time, velocity=velocity)
+    fig, _ = draw_frame(rz, point_data, field, body=body, mirror=mirror, crop=crop, time=time,
+                        velocity=velocity)
     save_figure(fig, out_png)
     return Path(out_png)
 

@@ -2,23 +2,23 @@
 
 Question
     What does the damage left in the target look like at the end of four of the five shots, and
-    how does it grow during one? The pictures are off-screen PyVista renderings
-    (``coupling.render.render_run``, run in a subprocess so a missing OpenGL backend cannot crash
-    the script) of the last VTK frame of each run of ``examples/paper_sweep.py``: the
-    half-section mirrored about the axis, HJC damage D colour-mapped 0..1 with a colour bar, axes
-    in mm. The four pictures are put side by side with PIL; the animation renders every
-    ``--every``-th frame of the 670 m/s run and writes a GIF with PIL.
+    how does it grow during one? The figure draws the last VTK frame of each run of
+    ``examples/paper_sweep.py`` with ``coupling.render.draw_section`` (matplotlib, in this
+    process): one panel per shot, the half-section mirrored about the axis and cropped to its
+    damaged region, HJC damage D on one shared cividis colour bar 0..1, the projectile outlined,
+    axes in mm, the striking velocity and the time over each panel. The animation draws every
+    ``--every``-th frame of the 670 m/s run in one fixed view (the last frame's damaged region)
+    and writes a GIF with PIL.
 
 Command
     ``.venv/bin/python examples/render_targets.py [--dx 0.0015]``
     (needs the frames of ``examples/paper_sweep.py``'s runs; ``--smoke``: one 4 mm, 30 us run
-    with 3 frames in a temporary directory, a few seconds plus the renders).
+    with 3 frames in a temporary directory, a few seconds plus the pictures).
 
-Cost measured: see docs/results.md (a render is a few seconds per frame).
+Cost measured: see docs/results.md (about a second a picture).
 
 Output files
-    ``docs/figures/fig7_damage.png`` (four panels), ``docs/figures/shot_670.gif``; the single
-    pictures stay in each run directory (``damage_final.png``).
+    ``docs/figures/fig7_damage.png`` (four panels), ``docs/figures/shot_670.gif``.
 """
 
 from __future__ import annotations
@@ -40,48 +40,72 @@ FIG7_VELOCITIES = (371.0, 670.0, 722.0, 1126.0)
 FIGURES = Path(__file__).resolve().parent.parent / "docs" / "figures"
 
 
-def render_final(run_dirs: Sequence[Path], field: str = "damage") -> list[Path | None]:
-    """Render the last frame of each run to ``<run>/damage_final.png``; None where it failed."""
-    from coupling.render import render_run
+def last_frame(run_dir: Path):
+    """``(time [s], (rz, point_data, body))`` of the last frame of ``run_dir``."""
+    from coupling.render import _frames, read_frame
 
-    return [render_run(d, field=field, frame=-1, out_png=Path(d) / f"{field}_final.png")
-            for d in run_dirs]
+    t, vtu = _frames(Path(run_dir))[-1]
+    return t, read_frame(vtu)
 
 
-def panel(pngs: Sequence[Path], labels: Sequence[str], out_png: Path, height: int = 700) -> Path:
-    """Put the pictures side by side (each scaled to ``height`` px) with a label above each."""
-    from PIL import Image, ImageDraw
+def figure7(run_dirs: Sequence[Path], out_png: Path, field: str = "damage",
+            height_in: float = 4.5) -> Path | None:
+    """The last frame of each run side by side, each cropped to its damaged region (its own mm
+    scale, the same height), one colour bar; None when no run has frames."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    images = [Image.open(p).convert("RGB") for p in pngs]
-    images = [im.resize((int(im.width * height / im.height), height)) for im in images]
-    band = 36
-    out = Image.new("RGB", (sum(im.width for im in images), height + band), "white")
-    draw = ImageDraw.Draw(out)
-    x = 0
-    for im, label in zip(images, labels):
-        out.paste(im, (x, band))
-        draw.text((x + 12, 10), label, fill="black")
-        x += im.width
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    out.save(out_png)
+    from coupling.render import (_run_velocity, draw_section, field_values, save_figure,
+                                 shot_title, view_box)
+
+    shots = []
+    for d in run_dirs:
+        try:
+            shots.append((d, *last_frame(d)))
+        except (OSError, IndexError) as exc:
+            print(f"  {d}: no frames ({exc})")
+    if not shots:
+        return None
+    boxes = [view_box(rz, data, body, crop=True) for _, _, (rz, data, body) in shots]
+    ratios = [2.0 * r / (z1 - z0) for r, z0, z1 in boxes]
+    fig = Figure(figsize=(height_in * sum(ratios) + 0.6 * len(shots) + 1.0, height_in + 0.9),
+                 layout="compressed")          # fixed-aspect panels packed
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(shots), squeeze=False, width_ratios=ratios)[0]
+    for ax, box, (d, t, (rz, data, body)) in zip(axes, boxes, shots):
+        squares, _ = draw_section(ax, rz, data, field, body=body, crop=box)
+        ax.set_title(shot_title(_run_velocity(Path(d)), t), fontsize="medium")
+    for ax in axes[1:]:
+        ax.set_ylabel("")
+    label = field_values(shots[0][2][1], field)[1]
+    fig.colorbar(squares, ax=list(axes), label=label, shrink=0.85, aspect=25, pad=0.03)
+    save_figure(fig, out_png, dpi=150)
     return out_png
 
 
 def animation(run_dir: Path, out_gif: Path, every: int = 2, field: str = "damage",
               width: int = 450, duration_ms: int = 150) -> Path | None:
-    """Render every ``every``-th frame (and the last) of ``run_dir`` and write a looping GIF.
-    Returns the GIF path, or None when no frame could be rendered."""
+    """Draw every ``every``-th frame (and the last) of ``run_dir`` in the last frame's cropped
+    view and write a looping GIF. Returns the GIF path, or None when the run has no frames."""
     from PIL import Image
 
-    from coupling.render import _frames, render_run
+    from coupling.render import (_frames, _run_velocity, draw_frame, read_frame, save_figure,
+                                 view_box)
 
-    n = len(_frames(Path(run_dir)))
-    picks = sorted(set(range(0, n, max(1, every))) | {n - 1})
-    tmp = Path(tempfile.mkdtemp(prefix="gif_"))
-    pngs = [render_run(run_dir, field=field, frame=k, out_png=tmp / f"f{k:04d}.png") for k in picks]
-    images = [Image.open(p).convert("RGB") for p in pngs if p is not None]
-    if not images:
+    frames = _frames(Path(run_dir))
+    if not frames:
         return None
+    picks = sorted(set(range(0, len(frames), max(1, every))) | {len(frames) - 1})
+    box = view_box(*read_frame(frames[-1][1]), crop=True)
+    velocity = _run_velocity(Path(run_dir))
+    tmp = Path(tempfile.mkdtemp(prefix="gif_"))
+    images = []
+    for k in picks:
+        t, vtu = frames[k]
+        rz, data, body = read_frame(vtu)
+        fig, _ = draw_frame(rz, data, field, body=body, crop=box, time=t, velocity=velocity)
+        save_figure(fig, tmp / f"f{k:04d}.png", dpi=100)
+        images.append(Image.open(tmp / f"f{k:04d}.png").convert("RGB"))
     images = [im.resize((width, int(im.height * width / im.width))) for im in images]
     images = [im.quantize(colors=128) for im in images]
     out_gif.parent.mkdir(parents=True, exist_ok=True)
@@ -114,20 +138,18 @@ def main(argv: list[str] | None = None) -> int:
     t0, note0 = time.perf_counter(), machine_note()
     if args.smoke:
         tmp = Path(tempfile.mkdtemp(prefix="render_smoke_"))
-        runs, labels, figures = [smoke_run(tmp / "run")], ["670 m/s (smoke)"], tmp / "figures"
+        runs, figures = [smoke_run(tmp / "run")], tmp / "figures"
         gif_run = runs[0]
     else:
         root = sweep_dir(args.dx)
         runs = [root / case_name(v, args.dx, "rigid") for v in FIG7_VELOCITIES]
-        labels = [f"{v:.0f} m/s" for v in FIG7_VELOCITIES]
         figures = args.figures
         gif_run = root / case_name(670.0, args.dx, "rigid")
-    pngs = render_final(runs)
-    ok = [(p, lab) for p, lab in zip(pngs, labels) if p is not None]
-    if not ok:
-        print("no picture could be rendered (no off-screen VTK backend?)")
+    png = figure7(runs, figures / "fig7_damage.png")
+    if png is None:
+        print("no picture: none of the runs has frames")
         return 1
-    print(panel([p for p, _ in ok], [lab for _, lab in ok], figures / "fig7_damage.png"))
+    print(png)
     print(animation(gif_run, figures / "shot_670.gif", every=args.every))
     print(f"{time.perf_counter() - t0:.1f} s; {note0} at the start, {machine_note()} at the end")
     return 0

@@ -75,7 +75,8 @@ def test_render_subprocess_writes_the_in_process_picture(run_dir, tmp_path):
 
 def test_projectile_outline_and_particles_are_where_they_are(run_dir, tmp_path):
     rz, data, body = _last_frame(run_dir)
-    assert sorted(map(tuple, body.outline)) == [(0, 3), (2, 4), (3, 4)]   # axis edges left out
+    chain = body.outline[0].tolist()                         # one polyline, the axis left out
+    assert len(body.outline) == 1 and chain in ([0, 3, 4, 2], [2, 4, 3, 0])
     fig, ax = draw_frame(rz, data, "damage", body=body, crop=True, time=40e-6, velocity=670.0)
     bbox = save_figure(fig, tmp_path / "f.png")
     img = _rgb(tmp_path / "f.png")
