@@ -363,7 +363,7 @@ def draw_frame(rz: np.ndarray, point_data: Mapping[str, Any], field: str,
     _, label = field_values(point_data, field)
     r_box, z_lo, z_hi = view_box(rz, point_data, body, crop)
     width, height = (2.0 if mirror else 1.0) * r_box, z_hi - z_lo
-    plot_w = float(np.clip(height_in * width / height, 1.6, 2.2 * height_in))
+    plot_w = float(np.clip(height_in * width / height, 1.6, 1.6 * height_in))
     plot_h = min(height_in, plot_w * height / width)
     fig = Figure(figsize=(plot_w + 2.0, plot_h + 1.2), layout="constrained")
     FigureCanvasAgg(fig)                                  # off-screen, no pyplot

@@ -135,6 +135,25 @@ def test_render_command_unknown_field_is_a_user_error(tmp_path, capsys):
     assert "field = 'temperature' is not in the frame" in one_error_line(capsys)
 
 
+def test_render_command_crops_and_writes_the_named_file(tmp_path, capsys):
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    from coupling.output import RunWriter
+    w = RunWriter(tmp_path / "run")
+    r, z = np.meshgrid((np.arange(40) + 0.5) * 2e-3, (np.arange(40) + 0.5) * 2e-3)
+    x = np.column_stack([r.ravel(), z.ravel()])
+    w.write_frame(0, 0.0, x, {"damage": (np.hypot(*x.T) < 0.02).astype(float)})
+    pngs = []
+    for name, extra in (("full.png", []), ("crop.png", ["--crop"])):
+        assert main(["render", str(tmp_path / "run"), "--out", str(tmp_path / name)] + extra) == 0
+        assert capsys.readouterr().out.strip() == str(tmp_path / name)
+        pngs.append(mpimg.imread(tmp_path / name))
+    # damage 1 (light in cividis) within 20 mm of the corner: the crop shows more of it
+    dark = [np.mean(p[..., :3].mean(axis=-1) < 0.5) for p in pngs]
+    assert dark[1] < 0.7 * dark[0]
+
+
 def test_user_errors_are_every_package_s_value_error():
     from fem import BodyError
     from meshes import GeometryError

@@ -67,9 +67,7 @@ def test_no_argument_run_smoke(tmp_path, capsys):
     assert summary["impact_velocity_m_s"] == 670.0
     assert summary["projectile_mass_kg"] == pytest.approx(0.064)
     assert (out / "history.csv").is_file() and (out / "frames" / "particles.pvd").is_file()
-    # the picture is rendered in a subprocess; a machine with no off-screen VTK may lack it
-    if not (out / "final.png").is_file():
-        pytest.skip("no off-screen VTK backend here: final.png not rendered")
+    assert (out / "final.png").stat().st_size > 10_000        # matplotlib, in a subprocess
 
 
 @pytest.mark.slow

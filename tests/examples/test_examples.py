@@ -5,9 +5,8 @@ against the finest run, Pareto front, elastic/rigid ratios), the moving average,
 reference of the scene, the tracking runner against the plain loop, and the smoke mode of
 ``examples/rigid_vs_elastic.py`` (one Dask worker, two 4 mm / 50 us runs).
 Slow tier (``-m slow``): the smoke modes of the other scripts (a Dask cluster start-up each,
-~15-25 s on the loaded 2-core machine) and the rendering one (VTK subprocesses, ~50 s).
-Matplotlib runs with the Agg backend; rendering only through ``coupling.render.render_run``
-(a subprocess).
+~15-25 s on the loaded 2-core machine) and the rendering one (one tiny run and its pictures,
+~10 s). Matplotlib runs with the Agg backend; the pictures are drawn by ``coupling.render``.
 """
 
 from __future__ import annotations
@@ -166,8 +165,6 @@ def test_smoke_render(capsys):
 
     code = render_targets.main(["--smoke"])
     out = capsys.readouterr().out
-    if code == 1 and "no picture" in out:
-        pytest.skip("no working off-screen VTK backend here")
     assert code == 0
     lines = out.strip().splitlines()
     png, gif = Path(lines[0]), Path(lines[1])
