@@ -131,16 +131,19 @@ def plot(rows: Sequence[dict[str, Any]], png: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
     lattices = list(dict.fromkeys(r["lattice"] for r in rows))
     for lattice, marker in zip(lattices, "osD^"):
         sel = [r for r in rows if r["lattice"] == lattice]
         ax.plot([r["wall"] for r in sel], [100 * abs(r["error"]) for r in sel], marker,
                 ms=8, label=lattice if "lattice" in lattice or "target" in lattice
                 else f"{lattice} lattice")
-        for r in sel:
+        walls = [r["wall"] for r in rows]
+        for r in sel:                                     # labels right, left at the far end
+            right = r["wall"] >= max(walls) / 1.5
             ax.annotate(f"{r['dx'] * 1e3:g} mm", (r["wall"], 100 * abs(r["error"])),
-                        textcoords="offset points", xytext=(6, 4))
+                        textcoords="offset points", xytext=(-6 if right else 6, 4),
+                        ha="right" if right else "left")
     front = pareto(rows)
     ax.plot([r["wall"] for r in front], [100 * abs(r["error"]) for r in front], "k--", lw=1,
             label="Pareto front")
@@ -148,16 +151,17 @@ def plot(rows: Sequence[dict[str, Any]], png: Path) -> Path:
     ax.axhline(10.0, color="g", lw=0.8, ls=":", label="10 % goal")
     ax.set_xscale("log")
     from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
-    ax.xaxis.set_major_locator(FixedLocator([10, 30, 100, 300, 1000, 3000]))
+    ax.xaxis.set_major_locator(FixedLocator([1, 3, 10, 30, 100, 300, 1000, 3000]))
     ax.xaxis.set_major_formatter(ScalarFormatter())
     ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("wall time, one thread [s]")
     ax.set_ylabel("|depth error against Forrestal| [%]")
-    ax.set_title("670 m/s, rigid projectile: accuracy against cost (auto target: radius P = 0.346 m)")
-    ax.set_ylim(bottom=0.0)
+    ax.set_title("Accuracy against cost: 670 m/s, rigid projectile, auto target "
+                 "(radius P = 0.346 m)", fontsize=10)
+    top = max(100 * abs(r["error"]) for r in rows) if rows else 1.0
+    ax.set_ylim(0.0, 1.15 * top)                          # room for the dx labels
     ax.grid(alpha=0.3, which="both")
     ax.legend()
-    fig.tight_layout()
     return save_figure(fig, png, dpi=120)
 
 

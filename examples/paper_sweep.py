@@ -130,13 +130,13 @@ def plot_fig5(out_dir: Path, png: Path, others: Sequence[Path] = ()) -> Path:
     import matplotlib.pyplot as plt
 
     dirs = [Path(out_dir)] + [Path(o) for o in others if depth_table(o)]
-    fig, axes = plt.subplots(1, len(dirs), figsize=(7 * len(dirs), 4.5), squeeze=False)
+    fig, axes = plt.subplots(1, len(dirs), figsize=(7 * len(dirs), 4.5), squeeze=False,
+                             layout="constrained")
     for ax, d in zip(axes[0], dirs):
         rows = depth_table(d)
         dx = rows[0]["dx"] * 1e3 if rows else float("nan")
         _fig5_panel(ax, [d / r["case"] for r in rows], f"dx = {dx:g} mm, rigid, auto-sized targets")
     fig.suptitle("Velocity against depth, rigid projectile (triangles: Forrestal's depth)")
-    fig.tight_layout()
     return save_figure(fig, png, dpi=110)
 
 
@@ -148,13 +148,13 @@ def plot_fig6(series: dict[str, list[dict[str, Any]]], png: Path) -> Path:
     import matplotlib.pyplot as plt
     from coupling.scene import load_scene
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
     scene = load_scene("forrestal").resolved()
     v = np.linspace(300.0, 1200.0, 200)
     ax.plot(v, np.asarray(reference_depth(scene, v)) * 1e3, "k-", label="Forrestal et al. (1996), eq.")
     ax.fill_between(v, 0.85 * np.asarray(reference_depth(scene, v)) * 1e3,
                     1.15 * np.asarray(reference_depth(scene, v)) * 1e3, color="0.85",
-                    label="+-15 %")
+                    label="±15 %")
     for (label, rows), marker in zip(series.items(), "osD^v<>P"):
         open_marker = "bigger" in label                # a bigger target: open markers
         ax.plot([r["velocity"] for r in rows], [r["depth"] * 1e3 for r in rows], marker,
@@ -165,7 +165,6 @@ def plot_fig6(series: dict[str, list[dict[str, Any]]], png: Path) -> Path:
     ax.set_title("Depth against striking velocity (rigid projectile)")
     ax.legend(loc="upper left")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
     return save_figure(fig, png, dpi=120)
 
 

@@ -193,7 +193,7 @@ def plot(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path, window: float
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), layout="constrained")
     for k, r in enumerate(rows):
         colour = f"C{k}"
         for model, style in (("rigid", "-"), ("elastic", "--")):
@@ -207,8 +207,8 @@ def plot(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path, window: float
                              lw=0.8, label=f"{r['velocity']:.0f} m/s")
     axes[2].axhline(YIELD_4340 / 1e9, color="k", ls=":", label="4340 yield ~1.4 GPa")
     axes[0].set(xlabel="nose depth [mm]", ylabel="velocity [m/s]", title="velocity against depth")
-    axes[1].set(xlabel="time [ms]", ylabel="deceleration [km/s^2]",
-                title=f"contact force / mass ({window * 1e6:.0f} us average)")
+    axes[1].set(xlabel="time [ms]", ylabel="deceleration [km/s$^2$]",
+                title=f"contact force / mass ({window * 1e6:.0f} µs average)")
     axes[2].set(xlabel="time [ms]", ylabel="max element von Mises [GPa]",
                 title="elastic projectile: peak stress")
     for ax in axes:
@@ -216,7 +216,6 @@ def plot(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path, window: float
         ax.legend(fontsize=7)
     dx = rows[0]["dx"] * 1e3 if rows else float("nan")
     fig.suptitle(f"Rigid (solid) against elastic (dashed) projectile, dx = {dx:g} mm, mesh 2 mm")
-    fig.tight_layout()
     return save_figure(fig, png, dpi=110)
 
 

@@ -300,7 +300,7 @@ def study_perforation(values=PERFORATION, root: Path = RUNS, render: bool = True
     row["estimate_fitted_m_s"] = tunnel_velocity(sc, v0, h, strength_scale=k)
     if render:
         png = render_run(out, field="damage", frame=-1,
-                         out_png=FIGURES / "stability_perforation.png")
+                         out_png=FIGURES / "stability_perforation.png", crop=True)
         row["png"] = None if png is None else str(png)
     print(f"  [perforation] {row['status']}: residual {row['residual_velocity_m_s']} m/s, "
           f"estimates {row['estimate_forrestal_m_s']:.0f} (Forrestal) / "
@@ -360,7 +360,7 @@ def plot_map(rows: Sequence[Mapping[str, Any]], png: Path) -> Path:
 
     vels = sorted({r["velocity_m_s"] for r in rows})
     fig, axes = plt.subplots(1, len(vels), figsize=(3.2 * len(vels), 3.6), sharey=True,
-                             squeeze=False)
+                             squeeze=False, layout="constrained")
     style = {"stable": ("o", "tab:green"), "energy": ("s", "tab:orange"),
              "inside": ("D", "tab:purple"), "unstable": ("X", "tab:red")}
     for ax, v in zip(axes[0], vels):
@@ -380,9 +380,9 @@ def plot_map(rows: Sequence[Mapping[str, Any]], png: Path) -> Path:
                         max(r["dx_m"] for r in rows) * 1e3 + 0.5)
     handles = [axes[0][0].scatter([], [], marker=mk, color=col, label=cls)
                for cls, (mk, col) in style.items()]
-    fig.legend(handles=handles, loc="lower center", ncol=len(style), fontsize=8, frameon=False)
-    fig.suptitle("stability map, 60 us windows (number: energy error, %)", fontsize=9)
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(style), fontsize=8,
+               frameon=False)
+    fig.suptitle("stability map, 60 µs windows (number: energy error, %)", fontsize=9)
     from examples.common import save_figure
 
     return save_figure(fig, png, dpi=110)
