@@ -7,7 +7,7 @@ User-facing pieces (this package's edges):
   :mod:`coupling.scene_toml`, the automatic sizing :mod:`coupling.sizing`.
 - :mod:`coupling.reference`: Forrestal's penetration depth (:func:`forrestal_depth`).
 - :mod:`coupling.output`: the run directory (:class:`RunWriter`).
-- :mod:`coupling.render`: off-screen pictures of the frames (in a subprocess).
+- :mod:`coupling.render`: pictures of the frames (matplotlib; ``render_run`` in a subprocess).
 - :mod:`coupling.cli`: the ``penetrate`` command (``python -m coupling``).
 - :mod:`coupling.sweep`: many runs as Dask tasks (:func:`coupling.sweep.sweep`); its cluster and
   the numba threads of each case are :mod:`coupling.cluster`.

@@ -6,16 +6,17 @@ with a colour bar: damage (default), pressure, speed, equivalent (von Mises) str
 plastic strain, or any particle array of the frame. The particles are squares of their lattice
 spacing; the projectile is white with a black outline (its mesh's boundary edges,
 the axis left out). The title gives the striking velocity and the time; ``crop`` zooms on the
-damaged region (:func:`damage_box`). Each field has a perceptually uniform colour map of its
-kind (:data:`FIELDS`): sequential for damage, speed and the other magnitudes, diverging and
-centred at zero for the pressure. The format follows the file name: ``.png`` (200 dpi), ``.pdf``
+damaged region (:func:`damage_box`). Each field has a colour map of its kind (:data:`FIELDS`):
+perceptually uniform sequential maps for damage, speed and the other magnitudes, Moreland's
+diverging map centred at zero for the pressure; no rainbow. The format follows the file name: ``.png`` (200 dpi), ``.pdf``
 or ``.svg`` (vector axes and text, the particles rasterised).
 
 The public entry :func:`render_run` renders in a subprocess (``python -m coupling.render ...``)
 and returns None with a logged warning when that fails, so a broken plotting installation never
-crashes the caller (a run, a sweep). :func:`render_frame` is the in-process worker;
-:func:`draw_frame` builds the figure, :func:`save_figure` writes it and returns the saved
-region, which :func:`pixel_xy` uses to find a point of the plot in the picture.
+crashes the caller (a run, a sweep). :func:`render_frame` is the in-process worker:
+:func:`read_frame` reads a frame, :func:`draw_section` draws it onto any matplotlib axes,
+:func:`draw_frame` makes the figure (section, colour bar, title), :func:`save_figure` writes it
+and returns the saved region, which :func:`pixel_xy` uses to find a plot point in the picture.
 
     penetrate render runs/forrestal_670ms_... --field pressure --crop
 """
