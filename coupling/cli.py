@@ -267,8 +267,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         out_dir = args.out or _default_out_dir(scene)
     from .simulation import run_scene
 
-    print(f"{PROG}: {scene.name} at {scene.impact.velocity:g} m/s, dx {scene.target.dx / mm:g} mm,"
-          f" target {scene.target.radius / mm:.0f} x {scene.target.thickness / mm:.0f} mm, "
+    target = ("rigid wall" if scene.target.model == "rigid_wall" else
+              f"dx {scene.target.dx / mm:g} mm, target {scene.target.radius / mm:.0f} x "
+              f"{scene.target.thickness / mm:.0f} mm")
+    print(f"{PROG}: {scene.name} at {scene.impact.velocity:g} m/s, {target}, "
           f"end time {scene.numerics.end_time / ms:.3g} ms -> {out_dir}", flush=True)
     summary = run_scene(scene, out_dir=out_dir, resume=args.resume is not None,
                         progress=not args.no_progress,
@@ -290,6 +292,9 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
         parts.append(f"Forrestal {ref / mm:.1f} mm")
         if isinstance(depth, (int, float)) and ref > 0:
             parts.append(f"ratio {depth / ref:.3f}")
+    for key, label in (("final_length_m", "final length"), ("foot_diameter_m", "foot diameter")):
+        if isinstance(summary.get(key), (int, float)):
+            parts.append(f"{label} {summary[key] / mm:.3f} mm")
     wall = summary.get("wall_time_s")
     if isinstance(wall, (int, float)):
         parts.append(f"wall {wall:.1f} s")

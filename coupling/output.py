@@ -350,7 +350,8 @@ class RunWriter:
                     body_cell_data: Mapping[str, Any] | None = None) -> list[Path]:
         """Write the VTK frame of ``step`` at ``time`` [s] and update the ``.pvd`` indices.
 
-        points : (N, 2) particle positions (r, z) [m]; written as (r, z, 0) vertex cells.
+        points : (N, 2) particle positions (r, z) [m]; written as (r, z, 0) vertex cells (none
+            when N = 0).
         point_data : {name: (N,) or (N, k)} particle fields (SI); (N, 2) vectors padded to 3.
         body_points, body_cells : (n, 2) node positions and (ne, 3) triangles (also (ne, 6)
             quadratic triangles or (ne, 4) quads) of the projectile; None to skip it.
@@ -366,7 +367,8 @@ class RunWriter:
         particles = meshio.Mesh(
             pts, [("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))],
             point_data={k: _vtk_array(k, v, n) for k, v in (point_data or {}).items()})
-        written = [self._write_vtu("particles", step, time, particles)]
+        # a target without particles (a rigid wall) writes no particle series
+        written = [self._write_vtu("particles", step, time, particles)] if n else []
         if body_points is not None and body_cells is not None:
             bpts = _points3(body_points)
             cells = np.asarray(body_cells, dtype=np.int64)

@@ -198,6 +198,9 @@ def render_run(run_dir: str | Path, field: str = "damage", frame: int = -1,
     if not run_dir.is_dir():
         raise OutputError(f"run directory {str(run_dir)!r} does not exist")
     frames = _frames(run_dir)
+    if not frames and (run_dir / "frames" / "projectile.pvd").is_file():
+        raise OutputError(f"{str(run_dir)!r} holds no particle frames (its target has none, e.g. "
+                          "a rigid wall): open frames/projectile.pvd in ParaView")
     if not frames:
         raise OutputError(f"{str(run_dir)!r} holds no frames (frames/particles_*.vtu): run with "
                           "output.frames > 0")

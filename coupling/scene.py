@@ -24,7 +24,7 @@ from .errors import SceneError
 from .reference import forrestal_depth
 from .scene_toml import (builtin_scenes, dumps_toml, parse_scene_tables, parse_toml, scene_source,
                          validate_scene)
-from .sections import (AUTO, DEFAULT_DX, FALLBACK_FC, SECTIONS, TOP_KEYS, ImpactSpec,
+from .sections import (AUTO, DEFAULT_DX, FALLBACK_FC, SECTIONS, TOP_KEYS, WALL_UNUSED, ImpactSpec,
                        MaterialSpec, NumericsSpec, OutputSpec, ProjectileSpec, TargetSpec)
 from .sizing import MAX_PARTICLES, resolve
 
@@ -132,7 +132,7 @@ class Scene:
     # -- serialisation ------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """The scene as a TOML-able dict (SI numbers, ``"auto"``, ``"none"``; ``mass`` left
-        out when it comes from the density)."""
+        out when it comes from the density; a rigid wall's target is its ``model`` alone)."""
         out: dict[str, Any] = {"name": self.name}
         if self.description:
             out["description"] = self.description
@@ -141,7 +141,8 @@ class Scene:
             table: dict[str, Any] = {}
             for f in fields(spec):
                 value = getattr(spec, f.name)
-                if value is None:
+                if value is None or (spec is self.target and self.target.model == "rigid_wall"
+                                     and f.name in WALL_UNUSED):
                     continue
                 if isinstance(value, MaterialSpec):
                     value = value.as_dict()

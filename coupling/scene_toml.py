@@ -24,8 +24,8 @@ from typing import Any, Mapping
 from meshes import GeometryError
 
 from .errors import SceneError
-from .sections import (AUTO, SECTIONS, TOP_KEYS, MaterialSpec, check_range, material_object,
-                       range_text, sph_materials)
+from .sections import (AUTO, SECTIONS, TOP_KEYS, WALL_UNUSED, MaterialSpec, check_range,
+                       material_object, range_text, sph_materials)
 from .units import parse_quantity
 
 # --------------------------------------------------------------------------------------------
@@ -86,6 +86,12 @@ def parse_scene_tables(data: Mapping[str, Any], name: str = "scene") -> dict[str
         if not isinstance(table, Mapping):
             raise SceneError(f"[{section}] must be a table of keys, got {table!r}")
         kwargs[section] = _parse_section(section, cls, table)
+    if kwargs["target"].model == "rigid_wall":
+        given = [key for key in data.get("target", {}) if key in WALL_UNUSED]
+        if given:
+            raise SceneError(f"target.{given[0]} cannot be given with target.model = "
+                             "'rigid_wall': the wall is a rigid plane without particles (it takes"
+                             f" none of {', '.join(WALL_UNUSED)}; got {', '.join(given)})")
     return kwargs
 
 
@@ -202,10 +208,13 @@ def validate_scene(scene) -> None:
       deeper than the shank, meplat wider than the shank, ...).
     - Explicit target sizes: radius >= 2 diameters and >= 4 dx; thickness >= 4 dx;
       core_radius <= radius; core_depth <= thickness; core_radius, core_depth >= dx.
+    - A rigid wall (``target.model = "rigid_wall"``): the geometry only (its target keys are
+      unused), a deformable projectile (a rigid one against it has no time scale), and no wall
+      particles (``numerics.wall = "particles"`` needs SPH particles).
     """
     p, t = scene.projectile, scene.target
     radius = p.radius
-    if t.dx > radius:
+    if t.dx > radius and t.model == "sph":
         raise SceneError(f"target.dx = {t.dx:g} is out of range: must be <= the projectile radius"
                          f" diameter/2 = {radius:g} m")
     try:
@@ -213,6 +222,15 @@ def validate_scene(scene) -> None:
     except GeometryError as exc:
         msg = re.sub(r"^size\b", "mesh_size", str(exc))
         raise SceneError(f"projectile.{msg}") from exc
+    if t.model == "rigid_wall":
+        if p.model == "rigid":
+            raise SceneError("projectile.model = 'rigid' cannot be used with target.model = "
+                             "'rigid_wall': nothing would deform and nothing set a time step "
+                             "(use 'elastic' or 'elastoplastic')")
+        if scene.numerics.wall == "particles":
+            raise SceneError("numerics.wall = 'particles' cannot be used with target.model = "
+                             "'rigid_wall': wall particles need an SPH target (use 'penalty')")
+        return
     min_radius = max(2.0 * p.diameter, 4.0 * t.dx)
     if t.radius != AUTO and t.radius < min_radius:
         raise SceneError(f"target.radius = {t.radius:g} is out of range: must be >= "

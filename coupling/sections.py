@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
 import meshes
@@ -151,17 +151,25 @@ class ProjectileSpec:
         return self.mass if self.mass is not None else self.density * self.volume()
 
 
+#: What a target can be: SPH particles, or a rigid wall (no particles).
+TARGET_MODELS = ("sph", "rigid_wall")
+
+
 @dataclass(frozen=True)
 class TargetSpec:
     """``[target]``: material, size, particle spacing and grading, boundaries.
 
-    Attributes: material (a preset name of ``sph.materials.PRESETS`` or a :class:`MaterialSpec`);
+    Attributes: model (:data:`TARGET_MODELS`: ``"sph"`` particles, or ``"rigid_wall"``: the
+    rigid plane z = 0 and nothing else, coupling/rigid_wall.py, which takes none of the other
+    keys, :data:`WALL_UNUSED`); material (a preset name of ``sph.materials.PRESETS`` or a
+    :class:`MaterialSpec`);
     radius, thickness, core_radius, core_depth [m] or ``"auto"``; dx finest spacing [m];
     grading ``"auto"`` or the number of spacing levels 1..4 of ``sph.lattice.graded`` (level k has
     spacing dx 2^k; 1 = ``"none"`` = uniform);
     outer ``"free"|"confined"``; rear ``"free"|"fixed"``.
     """
 
+    model: str = _key("sph", kind="choice", choices=TARGET_MODELS)
     material: str | MaterialSpec = _key("song_cai_2003", kind="material")
     radius: float | str = _key(AUTO, dim="length", lo=0.0, hi=100.0, lo_open=True, auto=True)
     thickness: float | str = _key(AUTO, dim="length", lo=0.0, hi=100.0, lo_open=True, auto=True)
@@ -190,6 +198,10 @@ class TargetSpec:
         else:
             fc, how = FALLBACK_FC, f"fallback fc = {FALLBACK_FC / MPa:g} MPa"
         return float(mat.rho0), float(fc), how
+
+
+#: The ``[target]`` keys of a particle target, which a rigid wall does not take.
+WALL_UNUSED = tuple(f.name for f in fields(TargetSpec) if f.name != "model")
 
 
 @dataclass(frozen=True)

@@ -79,9 +79,9 @@ def _set_threads(threads: int) -> int:
 class Simulation:
     """A coupled run built from a resolved scene (``coupling.scene.Scene``).
 
-    Attributes: scene (resolved), body (``fem.Body``), target (``sph.Target``), contact
-    (:class:`Contact`), t [s], n_steps, status, message, and the run's energy and momentum
-    references.
+    Attributes: scene (resolved), body (``fem.Body``), target (``sph.Target``, or a
+    ``coupling.rigid_wall.RigidWall``), contact (:class:`Contact`, or the wall's), t [s],
+    n_steps, status, message, and the run's energy and momentum references.
     """
 
     def __init__(self, scene) -> None:
@@ -110,8 +110,10 @@ class Simulation:
         self.contact = Contact(ContactParams(kappa=n.contact_stiffness, friction=n.friction,
                                              thickness=n.contact_thickness,
                                              v_reg=n.friction_v_reg))
+        if scene.target.model == "rigid_wall":      # the wall is its own contact
+            self.contact = self.target.attach(self.body, friction=n.friction)
         self.v0 = float(scene.impact.velocity)
-        self.dx_min = float(self.target.state.dx0.min())  # finest particle spacing [m]
+        self.dx_min = float(np.min(self.target.state.dx0, initial=np.inf))  # finest spacing [m]
         self.t = 0.0
         self.n_steps = 0
         self.status: str | None = None
@@ -154,6 +156,10 @@ class Simulation:
         from sph.target import Boundary, SPHNumerics, Target
 
         t = scene.target
+        if t.model == "rigid_wall":
+            from .rigid_wall import RigidWall
+
+            return RigidWall(z_wall=0.0)
         material = t.material_params()
         if int(t.grading) <= 1:
             lat = lattice.uniform(t.radius, t.thickness, t.dx)
@@ -306,6 +312,8 @@ class Simulation:
         if self.dt_first and self.dt_last < DT_COLLAPSE * self.dt_first:
             return "unstable", (f"time step collapsed to {self.dt_last:.3g} s "
                                 f"(< {DT_COLLAPSE:g} x the first step {self.dt_first:.3g} s)")
+        if self.scene.target.model == "rigid_wall":    # its own stop (coupling/rigid_wall.py)
+            return self.target.check(self.body, self.t, self.scene.numerics.end_time)
         depth, vel = self.nose()
         self.max_depth = max(self.max_depth, depth)
         tail = depth - self.scene.projectile.length
@@ -374,6 +382,7 @@ class Simulation:
                 inside_body(self.target.state.x, self.body.surface()))),
             "max_particles_inside_per_step": int(self.max_particles_inside),
             **self._body_diagnostics(),
+            **(self.target.summary(self.body) if self.scene.target.model == "rigid_wall" else {}),
         }
 
     def _body_diagnostics(self) -> dict[str, float]:
@@ -548,7 +557,10 @@ def run_scene(scene, out_dir: str | Path, resume: bool = False, progress: bool =
     if not interrupted and sim.status != "unstable":
         writer.save_checkpoint(sim.get_state(), time=sim.t)
     do_render = out.render if render is None else render
-    if do_render and every_frame:
+    if do_render and every_frame and not len(sim.target.state.m):
+        log.warning("final.png is not rendered: the target has no particles (the projectile's "
+                    "frames are in frames/projectile.pvd)")
+    elif do_render and every_frame:
         from .render import render_run
 
         png = render_run(writer.out_dir, field="damage", frame=-1,

@@ -27,6 +27,15 @@ The rules (``P`` = Forrestal's depth at the striking velocity,
   constant the rules of ``sph.concrete`` derive written out (:meth:`MaterialSpec.resolved`), so
   the resolved ``scene.toml`` repeats the run even if the rules change.
 
+A rigid wall (``target.model = "rigid_wall"``, :func:`resolve_wall`) is the half-space z >= 0:
+its radius, thickness and core are infinite (never written: a wall's target table is its model
+alone), and ``end_time = 2 rho L v / A + 8 L / c0 + standoff / v``, ``L`` the projectile's length,
+``A`` the Johnson-Cook yield stress of an elastoplastic body (the time for the yield stress on the
+initial section to stop the rod, twice; other bodies: no term), ``c0 = sqrt(E / rho)`` (the rebound
+and its averaging, coupling/rigid_wall.py, take 2 + 4 wave transits). Measured (208 m/s, L0
+25.4 mm, 0.5 mm mesh): the rod leaves the wall at 29.9 us, the run ends at 47.8 us, the cap is
+145 us.
+
 Explicit values are kept (and validated, never clipped); the resolved scene is validated again,
 so an explicit core larger than an auto target is still reported, and a target of more than
 :data:`MAX_PARTICLES` is refused.
@@ -68,6 +77,8 @@ def check_particle_count(t: TargetSpec) -> None:
 def resolve(scene):
     """A copy of ``scene`` (:class:`coupling.scene.Scene`) with every ``"auto"`` filled in by the
     rules of the module docstring; :class:`SceneError` if a sized value is out of its range."""
+    if scene.target.model == "rigid_wall":
+        return resolve_wall(scene)
     d = scene.projectile.diameter
     ln = scene.projectile.nose_length()
     depth = scene.reference_depth()
@@ -118,6 +129,28 @@ def resolve(scene):
                              f"{section}.{key} explicitly)") from None
     validate_scene(out)
     check_particle_count(out.target)
+    return out
+
+
+def resolve_wall(scene):
+    """A copy of a rigid-wall ``scene`` with its ``"auto"`` values filled in (module docstring)."""
+    p, v = scene.projectile, scene.impact.velocity
+    end_time = scene.numerics.end_time
+    if end_time == AUTO:
+        rho = p.effective_mass() / p.volume()
+        end_time = 8.0 * p.length / math.sqrt(p.E / rho) + scene.impact.standoff / v
+        if p.model == "elastoplastic":
+            from fem.johnson_cook import resolve_material
+
+            end_time += 2.0 * rho * p.length * v / resolve_material(p.steel).A
+    v_reg = scene.numerics.friction_v_reg
+    if v_reg == AUTO:
+        v_reg = max(1e-3 * v, 1e-3)
+    wall = replace(scene.target, radius=math.inf, thickness=math.inf, core_radius=math.inf,
+                   core_depth=math.inf, grading=1)
+    out = replace(scene, target=wall, numerics=replace(scene.numerics, end_time=float(end_time),
+                                                       friction_v_reg=float(v_reg)))
+    validate_scene(out)
     return out
 
 

@@ -65,6 +65,12 @@ class Body(ABC):
         """One explicit step of ``dt`` [s] under ring-total forces ``f`` (n, 2) [N] on the surface nodes."""
 
     @abstractmethod
+    def surface_internal_force(self) -> np.ndarray:
+        """The internal force (n_surface, 2) [N] (ring totals) the next :meth:`advance` adds at
+        each surface node, so that a kinematic constraint (a rigid wall, coupling/rigid_wall.py)
+        can predict ``v_new = v + dt (f_int + f) / m``; zero for a rigid body (it has none)."""
+
+    @abstractmethod
     def stable_dt(self) -> float:
         """Largest stable time step of the body alone [s] (``inf`` for a rigid body)."""
 

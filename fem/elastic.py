@@ -143,6 +143,11 @@ class ElasticBody(Body):
         )
         self.dt_last = float(dt)
 
+    def surface_internal_force(self) -> np.ndarray:
+        """``-K (u + beta v)`` at the surface nodes (n_surface, 2) [N]: the force of the next step."""
+        w = (self.u + self.damping * self.v).reshape(-1)
+        return -(self.K @ w).reshape(-1, 2)[self.geometry.surface_nodes]
+
     def stable_dt(self) -> float:
         """``SAFETY * (2/omega_max) (sqrt(1 + xi^2) - xi)`` [s], omega_max exact (module docstring)."""
         w = self.omega_max()

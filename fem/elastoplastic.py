@@ -322,6 +322,11 @@ class ElastoplasticBody(Body):
         self.eroded_momentum += float(np.dot(m, v[:, 1]))
         self.v[orphans] = 0.0
 
+    def surface_internal_force(self) -> np.ndarray:
+        """``f_int`` at the current surface nodes (n_surface, 2) [N] (computed at the end of the
+        last step, on the current nodes and stresses)."""
+        return self.f_int[self._surface_nodes]
+
     def stable_dt(self) -> float:
         """``SAFETY * factor * min_e h_e / c_e`` [s] on the current nodes (module docstring)."""
         if self._dt_factor is None:

@@ -58,6 +58,9 @@ class RigidBody(Body):
         self._v += dt * float(np.sum(f[:, 1])) / self.total_mass
         self._z += dt * self._v
 
+    def surface_internal_force(self) -> np.ndarray:
+        return np.zeros_like(self._Xs)
+
     def stable_dt(self) -> float:
         return np.inf
 
