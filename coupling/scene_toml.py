@@ -90,8 +90,9 @@ def parse_scene_tables(data: Mapping[str, Any], name: str = "scene") -> dict[str
         given = [key for key in data.get("target", {}) if key in WALL_UNUSED]
         if given:
             raise SceneError(f"target.{given[0]} cannot be given with target.model = "
-                             "'rigid_wall': the wall is a rigid plane without particles (it takes"
-                             f" none of {', '.join(WALL_UNUSED)}; got {', '.join(given)})")
+                             "'rigid_wall', a rigid plane without particles: remove "
+                             f"{', '.join(given)} (the wall takes none of {', '.join(WALL_UNUSED)})"
+                             " or use target.model = 'sph'")
     return kwargs
 
 

@@ -270,6 +270,9 @@ def test_valid_values_are_read_exactly(case, tmp_path_factory):
         check_error(exc)
         return
     assert run.is_resolved()
+    if run.target.model == "rigid_wall":   # its infinite sizes are not written: resolved again
+        assert loads_scene(run.to_toml(), name=run.name).resolved() == run
+        return
     for (section, key), want in expected.items():
         if want == AUTO:
             continue
