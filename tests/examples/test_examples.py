@@ -2,8 +2,9 @@
 
 Fast tier (default): the table arithmetic on hand-made run directories (depth error, change
 against the finest run, Pareto front, elastic/rigid ratios), the moving average, the Forrestal
-reference of the scene, the tracking runner against the plain loop, and the smoke mode of
-``examples/rigid_vs_elastic.py`` (one Dask worker, two 4 mm / 50 us runs).
+reference of the scene, the tracking runner against the plain loop, and the smoke modes of
+``examples/rigid_vs_elastic.py`` (one Dask worker, two 4 mm / 50 us runs) and
+``examples/taylor_4340.py`` (two Taylor shots at 1 mm, no Dask).
 Slow tier (``-m slow``): the smoke modes of the other scripts (a Dask cluster start-up each,
 ~15-25 s on the loaded 2-core machine) and the rendering one (VTK subprocesses, ~50 s).
 Matplotlib runs with the Agg backend; rendering only through ``coupling.render.render_run``
@@ -22,7 +23,8 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 from coupling.scene import load_scene  # noqa: E402
-from examples import common, convergence, knobs, paper_sweep, rigid_vs_elastic, target_size  # noqa: E402
+from examples import (common, convergence, knobs, paper_sweep, rigid_vs_elastic,  # noqa: E402
+                      target_size, taylor_4340)
 
 
 def _fake_case(root: Path, name: str, scene, **summary) -> Path:
@@ -146,6 +148,18 @@ def test_smoke_rigid_vs_elastic(capsys):
     out = capsys.readouterr().out
     assert "| 670 | 4 |" in out
     png = Path(out.strip().splitlines()[-2])
+    assert png.is_file() and png.stat().st_size > 10_000
+
+
+def test_taylor_4340_table_and_figure(tmp_path, capsys):
+    """The Taylor study's smoke mode (both shots at 1 mm, about 2 s) and its figure."""
+    assert taylor_4340.main(["--smoke"]) == 0
+    out = capsys.readouterr().out
+    assert "| 208 m/s, L0 25.4 mm | 1 |" in out and "| 282 m/s, L0 12.7 mm | 1 |" in out
+    shots = taylor_4340.measured_shots()
+    assert shots == list(taylor_4340.SHOTS)          # the validation file, as written out
+    rows = [taylor_4340.run_shot(shot, 0.001) for shot in shots]
+    png = taylor_4340.profile_figure(rows, shots, tmp_path / "profile.png")
     assert png.is_file() and png.stat().st_size > 10_000
 
 
