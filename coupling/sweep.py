@@ -181,7 +181,7 @@ def make_cases(scene, velocities: Any, dxs: Any = None, models: Any = None,
     seen: dict[str, tuple] = {}
     for sv in by_velocity:
         for dx in dx_list:
-            sd = _checked("--dx", lambda: sv.with_dx(dx))
+            sd = _checked("--dx", lambda: sv.with_dx(dx)) if dxs else sv   # (a wall has no dx)
             for model in model_list:
                 s = _checked("--projectile", lambda: sd.with_projectile_model(model))
                 s = _checked("scene", s.resolved)
