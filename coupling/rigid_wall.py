@@ -30,7 +30,8 @@ ringing (``c0 = sqrt(E / rho)``, L its current length; the ringing is +-0.2 % of
 208 m/s), then the run ends ``rebounded``. A body that comes to rest on the wall (kinetic energy
 below 1e-9 of the initial) ends ``stopped``; else ``end_time``. The summary gains
 ``final_length_m`` (the axial extent of the nodes) and ``foot_diameter_m`` (twice the largest
-radius of the nodes that were on the impact face: the foremost nodes at the start).
+radius of the nodes that were on the impact face: the foremost nodes at the start) and
+``wall_impulse_n_s``; in the history, ``contact_particles`` counts the nodes on the wall.
 """
 
 from __future__ import annotations

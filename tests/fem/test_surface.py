@@ -66,3 +66,24 @@ def test_elastic_normals_follow_the_deformation():
     s = body.surface()
     expected = np.tile([1, -0.1], (len(shank), 1)) / np.hypot(1, 0.1)
     np.testing.assert_allclose(s.normals[shank], expected, rtol=1e-12)
+
+
+@pytest.mark.parametrize("model, kwargs", [("rigid", {}), ("elastic", {"damping": 1e-8}),
+                                           ("elastoplastic", {"material": "4340_rc30"})])
+def test_surface_internal_force_is_what_the_next_step_adds(model, kwargs):
+    """Cancelling ``surface_internal_force()`` with the applied forces leaves every surface
+    node's velocity unchanged by the step (what the rigid wall's constraint relies on), on a
+    body deformed by a few steps of a non-uniform impact."""
+    body = make_body(model, cylinder(R=0.005, L=0.02, nr=3, nz=8), **kwargs)
+    body.place(z_tip=0.0, velocity=200.0)
+    n = len(body.surface().x)
+    push = np.zeros((n, 2))
+    push[body.surface().x[:, 1] > -1e-9, 1] = -2e5      # the nose face is pushed back [N]
+    for _ in range(20):
+        body.advance(push, 0.5 * min(body.stable_dt(), 1e-7))
+    f_int = body.surface_internal_force()
+    assert f_int.shape == (n, 2)
+    assert (np.abs(f_int).max() > 1.0) == (model != "rigid")   # deformed: real internal forces
+    v_before = body.surface().v.copy()
+    body.advance(-f_int, 0.5 * min(body.stable_dt(), 1e-7))
+    np.testing.assert_allclose(body.surface().v, v_before, rtol=0.0, atol=1e-9)
