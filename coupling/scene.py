@@ -21,10 +21,11 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import SceneError
+from .sections import WALL_UNUSED   # the keys a rigid wall's target leaves out
 from .reference import forrestal_depth
 from .scene_toml import (builtin_scenes, dumps_toml, parse_scene_tables, parse_toml, scene_source,
                          validate_scene)
-from .sections import (AUTO, DEFAULT_DX, FALLBACK_FC, SECTIONS, TOP_KEYS, WALL_UNUSED, ImpactSpec,
+from .sections import (AUTO, DEFAULT_DX, FALLBACK_FC, SECTIONS, TOP_KEYS, ImpactSpec,
                        MaterialSpec, NumericsSpec, OutputSpec, ProjectileSpec, TargetSpec)
 from .sizing import MAX_PARTICLES, resolve
 
