@@ -13,7 +13,7 @@ the target is modelled but that plane ("model only what the scene requires"):
   every surface node ``a`` that would end beyond the wall gets the axial force that puts it
   exactly on it,
 
-      f_z = m_a ((z_w - z_a) / dt - v_az) / dt - f_int,az      (only if f_z < 0: a wall only pushes),
+      f_z = m_a ((z_w - z_a) / dt - v_az) / dt - f_int,az   (only if f_z < 0: a wall only pushes),
 
   which is what a kinematic constraint is in the central-difference scheme (Belytschko, Liu & Moran
   2000, section 10.3); ``f_int`` is the internal force the body adds in the same step

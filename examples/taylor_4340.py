@@ -16,7 +16,8 @@ Command
     --set projectile.mesh_size=H`` run in process (``coupling.simulation.Simulation``), one
     numba thread.
 
-Cost measured: see docs/results.md (seconds per case; the 0.25 mm mesh about 30 s).
+Cost measured: 18 s for the six cases on the loaded 2 cores (the 0.25 mm, 208 m/s case 9 s);
+the table in docs/results.md.
 
 Output files
     ``docs/figures/taylor_4340_profile.png`` (the computed half-profiles, mirrored, against the
@@ -32,15 +33,14 @@ import time
 from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
-
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from examples.common import machine_note, markdown_table
 
 #: The measurements, ``../shared/validation/taylor_4340.csv`` (one row per shot).
-MEASURED = Path(__file__).resolve().parent.parent.parent / "shared" / "validation" / "taylor_4340.csv"
+MEASURED = (Path(__file__).resolve().parent.parent.parent / "shared" / "validation"
+            / "taylor_4340.csv")
 #: The same two rows written out, for a checkout without ../shared (SI: m/s, m).
 SHOTS = ({"velocity": 208.0, "length": 0.0254, "diameter": 0.00762, "final_length": 0.02248,
           "foot": 0.0111},
@@ -134,8 +134,9 @@ def profile_figure(rows: Sequence[dict[str, Any]], shots: Sequence[dict[str, flo
         ax.axhline(lf, color="C3", lw=0.8, ls=":", label="measured length")
         ax.plot([-foot, foot], [0, 0], "v", color="C3", ms=7, label="measured foot")
         ax.axhline(0.0, color="k", lw=2)
-        ax.set_title(f"{shot['velocity']:g} m/s, L0 {L0:g} mm: L_f {100 * r['length_error']:+.1f} %,"
-                     f" foot {100 * r['foot_error']:+.1f} %", fontsize=9)
+        ax.set_title(f"{shot['velocity']:g} m/s, L0 {L0:g} mm: L_f "
+                     f"{100 * r['length_error']:+.1f} %, foot {100 * r['foot_error']:+.1f} %",
+                     fontsize=9)
         ax.set_xlabel("r [mm]")
         ax.set_ylabel("height above the wall [mm]")
         ax.set_aspect("equal")
