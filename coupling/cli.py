@@ -5,8 +5,8 @@ Subcommands::
     penetrate run [SCENE] [--velocity M_S] [--dx M] [--projectile rigid|elastic]
                   [--set section.key=value ...] [--out DIR] [--frames N] [--no-render]
                   [--end-time S] [--threads N] [--resume DIR]
-    penetrate render DIR [--field damage|pressure|equivalent_stress|density|...] [--frame K]
-                  [--out PNG]
+    penetrate render DIR [--field damage|pressure|velocity|equivalent_stress|density|...]
+                  [--frame K] [--out PNG|PDF|SVG] [--crop]
     penetrate mesh ...          (coupling.mesh_cli: mesh a projectile)
     penetrate sweep [SCENE] --velocities M_S[,M_S...] --out DIR [--dx M[,M...]]
                   [--projectile MODEL[,MODEL...]] [--set ...] [--frames N] [--no-render]
@@ -116,7 +116,9 @@ def _add_scene_options(parser: argparse.ArgumentParser, each: str = "") -> None:
                         help=f"do not render final.png{each} at the end")
     parser.add_argument("--end-time", metavar="S",
                         help=f'simulated end time [s]{each} (e.g. 0.0015 or "1.5 ms") or "auto" '
-                             "(3 x Forrestal depth / velocity + 0.2 ms)")
+                             "(3 x Forrestal depth / velocity + 0.2 ms; for a slab thinner "
+                             "than that sizing, 3 x (thickness + length + 2 diameters) / "
+                             "velocity + 0.2 ms)")
 
 
 def _subcommand(sub, name: str, help: str, description: str,
@@ -148,7 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help='striking velocity [m/s] (e.g. 670 or "1.1 km/s"), > 0 and <= 5000')
     run.add_argument("--dx", metavar="M",
                      help='finest particle spacing of the target [m] (e.g. 0.002 or "2 mm"), '
-                          "<= the projectile radius (diameter / 2)")
+                          "<= the projectile radius (diameter / 2); default the scene's "
+                          "(a scene file without target.dx: the grout scene's particles per "
+                          "diameter, coupling.sizing.production_dx)")
     run.add_argument("--projectile", choices=MODELS,
                      help="projectile model: rigid body or elastic finite elements")
     run.add_argument("--out", metavar="DIR", type=Path,
@@ -161,18 +165,23 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     render = _subcommand(
-        sub, "render", "render a frame of a run directory to PNG (off-screen)",
+        sub, "render", "render a frame of a run directory to PNG, PDF or SVG",
         "Picture of one frame: the half-section mirrored about the axis, z (depth)\n"
-        "downward, lengths in mm, a colour map of one particle field.",
-        "Fields: damage [-], pressure [MPa], equivalent_stress (von_mises) [MPa], "
-        "density [kg/m^3], or any other particle array stored in the frames.")
+        "downward, lengths in mm, the projectile outlined, a colour map of one particle\n"
+        "field, the striking velocity and the time in the title.",
+        "Fields (colour map): damage [-] (cividis), pressure [MPa] (coolwarm, centred at 0), "
+        "velocity (speed) [m/s], equivalent_stress (von_mises) [MPa], density [kg/m^3], "
+        "plastic_strain (viridis), or any other particle array stored in the frames.")
     render.add_argument("run_dir", metavar="DIR", type=Path, help="a run directory")
     render.add_argument("--field", default="damage",
                         help="particle field to colour by (default damage)")
     render.add_argument("--frame", type=int, default=-1, metavar="K",
                         help="frame index, negative from the end (default -1, the last)")
     render.add_argument("--out", type=Path, metavar="PNG",
-                        help="picture file (default DIR/<field>_<step>.png)")
+                        help="picture file, .png, .pdf or .svg (default DIR/<field>_<step>.png)")
+    render.add_argument("--crop", action="store_true",
+                        help="zoom on the damaged region and the projectile (as final.png) "
+                             "instead of the whole target")
 
     mesh = _subcommand(sub, "mesh", "mesh a projectile (gmsh) and write .msh/.vtu",
                        "Mesh a projectile (tangent or secant ogive, conical, hemispherical or "
@@ -267,8 +276,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         out_dir = args.out or _default_out_dir(scene)
     from .simulation import run_scene
 
-    print(f"{PROG}: {scene.name} at {scene.impact.velocity:g} m/s, dx {scene.target.dx / mm:g} mm,"
-          f" target {scene.target.radius / mm:.0f} x {scene.target.thickness / mm:.0f} mm, "
+    target = ("rigid wall" if scene.target.model == "rigid_wall" else
+              f"dx {scene.target.dx / mm:g} mm, target {scene.target.radius / mm:.0f} x "
+              f"{scene.target.thickness / mm:.0f} mm")
+    print(f"{PROG}: {scene.name} at {scene.impact.velocity:g} m/s, {target}, "
           f"end time {scene.numerics.end_time / ms:.3g} ms -> {out_dir}", flush=True)
     summary = run_scene(scene, out_dir=out_dir, resume=args.resume is not None,
                         progress=not args.no_progress,
@@ -284,12 +295,20 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
     parts = []
     if status:
         parts.append(f"status {status}")
-    if isinstance(depth, (int, float)):
+    residual = summary.get("residual_velocity_m_s")
+    if status == "perforated" and isinstance(residual, (int, float)):
+        # the depth is the slab's exit, Forrestal's semi-infinite depth no yardstick
+        parts.append(f"residual velocity {residual:.1f} m/s (striking "
+                     f"{summary.get('impact_velocity_m_s', float('nan')):g} m/s)")
+    elif isinstance(depth, (int, float)):
         parts.append(f"depth {depth / mm:.1f} mm")
-    if isinstance(ref, (int, float)):
+    if status != "perforated" and isinstance(ref, (int, float)):
         parts.append(f"Forrestal {ref / mm:.1f} mm")
         if isinstance(depth, (int, float)) and ref > 0:
             parts.append(f"ratio {depth / ref:.3f}")
+    for key, label in (("final_length_m", "final length"), ("foot_diameter_m", "foot diameter")):
+        if isinstance(summary.get(key), (int, float)):
+            parts.append(f"{label} {summary[key] / mm:.3f} mm")
     wall = summary.get("wall_time_s")
     if isinstance(wall, (int, float)):
         parts.append(f"wall {wall:.1f} s")
@@ -310,6 +329,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         parts = [f"{row['case']:<24s} {row['status']:<12s}"]
         if isinstance(depth, (int, float)):
             parts.append(f"depth {depth / mm:7.1f} mm")
+        residual = row.get("residual_velocity_m_s")
+        if row["status"] == "perforated" and isinstance(residual, (int, float)):
+            parts.append(f"residual {residual:7.1f} m/s")
         if isinstance(wall, (int, float)):
             parts.append(f"wall {wall:7.1f} s")
         if row.get("error"):
@@ -322,9 +344,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_render(args: argparse.Namespace) -> int:
     from .render import render_run
 
-    png = render_run(args.run_dir, field=args.field, frame=args.frame, out_png=args.out)
+    png = render_run(args.run_dir, field=args.field, frame=args.frame, out_png=args.out,
+                     crop=args.crop)
     if png is None:
-        print(f"{PROG}: rendering failed (no working off-screen VTK backend?); the frames in "
+        print(f"{PROG}: rendering failed (is matplotlib installed?); the frames in "
               f"{args.run_dir / 'frames'} open in ParaView", file=sys.stderr)
         return 1
     print(png)

@@ -42,6 +42,13 @@ STATUSES = ("stopped", "rebounded", "perforated", "end_time", "unstable", "inter
 #: a time step below this fraction of the first step is a collapse (status ``unstable``)
 DT_COLLAPSE = 1e-3
 
+#: the projectile has left the slab (status ``perforated``) once its tail is this many projectile
+#: diameters past the rear face ``z = thickness`` ...
+EXIT_MARGIN = 1.0
+#: ... and no particle has touched it (zero contact and wall force on every surface node) for the
+#: time it takes to fly this many diameters at its current velocity
+EXIT_QUIET = 1.0
+
 
 @dataclass
 class Frame:
@@ -79,9 +86,9 @@ def _set_threads(threads: int) -> int:
 class Simulation:
     """A coupled run built from a resolved scene (``coupling.scene.Scene``).
 
-    Attributes: scene (resolved), body (``fem.Body``), target (``sph.Target``), contact
-    (:class:`Contact`), t [s], n_steps, status, message, and the run's energy and momentum
-    references.
+    Attributes: scene (resolved), body (``fem.Body``), target (``sph.Target``, or a
+    ``coupling.rigid_wall.RigidWall``), contact (:class:`Contact`, or the wall's), t [s],
+    n_steps, status, message, and the run's energy and momentum references.
     """
 
     def __init__(self, scene) -> None:
@@ -110,8 +117,10 @@ class Simulation:
         self.contact = Contact(ContactParams(kappa=n.contact_stiffness, friction=n.friction,
                                              thickness=n.contact_thickness,
                                              v_reg=n.friction_v_reg))
+        if scene.target.model == "rigid_wall":      # the wall is its own contact
+            self.contact = self.target.attach(self.body, friction=n.friction)
         self.v0 = float(scene.impact.velocity)
-        self.dx_min = float(self.target.state.dx0.min())  # finest particle spacing [m]
+        self.dx_min = float(np.min(self.target.state.dx0, initial=np.inf))  # finest spacing [m]
         self.t = 0.0
         self.n_steps = 0
         self.status: str | None = None
@@ -121,6 +130,7 @@ class Simulation:
         self.max_depth = -math.inf
         self.last_contact = None
         self.f_contact_z = 0.0
+        self.t_touched = 0.0     # the last time a contact or wall force acted on the body [s]
         self.contact_work = 0.0  # work of the contact forces on both sides [J]
         self.wall_work = 0.0     # work of the wall particles' forces on both sides [J]
         self.e0 = self.total_energy()
@@ -154,6 +164,10 @@ class Simulation:
         from sph.target import Boundary, SPHNumerics, Target
 
         t = scene.target
+        if t.model == "rigid_wall":
+            from .rigid_wall import RigidWall
+
+            return RigidWall(z_wall=0.0)
         material = t.material_params()
         if int(t.grading) <= 1:
             lat = lattice.uniform(t.radius, t.thickness, t.dx)
@@ -278,6 +292,8 @@ class Simulation:
         self.max_particles_inside = max(self.max_particles_inside, c.n_inside)
         self.f_contact_z = float(f_nodes[:, 1].sum())
         self.t += dt
+        if np.any(f_nodes != 0.0):
+            self.t_touched = self.t
         self.dt_last = dt
         self.n_steps += 1
         if self.scene.target.rear == "free":
@@ -306,19 +322,41 @@ class Simulation:
         if self.dt_first and self.dt_last < DT_COLLAPSE * self.dt_first:
             return "unstable", (f"time step collapsed to {self.dt_last:.3g} s "
                                 f"(< {DT_COLLAPSE:g} x the first step {self.dt_first:.3g} s)")
+        if self.scene.target.model == "rigid_wall":    # its own stop (coupling/rigid_wall.py)
+            return self.target.check(self.body, self.t, self.scene.numerics.end_time)
         depth, vel = self.nose()
         self.max_depth = max(self.max_depth, depth)
-        tail = depth - self.scene.projectile.length
-        if tail > t.thickness:
-            return "perforated", f"the projectile left the rear face at {vel:.1f} m/s"
+        if vel > 0.0 and self.has_left():
+            tail = depth - self.scene.projectile.length
+            return "perforated", (f"the projectile left the slab at {vel:.1f} m/s (tail "
+                                  f"{(tail - t.thickness) / mm:.1f} mm past the rear face, "
+                                  f"untouched for {(self.t - self.t_touched) * 1e6:.0f} us)")
         if vel <= 0.0:
             if vel < -0.05 * self.v0 or depth < 0.0:
                 return "rebounded", f"the projectile rebounded at {vel:.1f} m/s"
             return "stopped", f"the projectile came to rest at a depth of {self.max_depth / mm:.1f} mm"
         if self.t >= self.scene.numerics.end_time:
+            behind = ""
+            if depth - self.scene.projectile.length > t.thickness:
+                behind = (f" with the tail past the rear face, last touched "
+                          f"{(self.t - self.t_touched) * 1e6:.0f} us before")
             return "end_time", (f"end time {self.scene.numerics.end_time / ms:.3g} ms reached at "
-                                f"{vel:.1f} m/s")
+                                f"{vel:.1f} m/s{behind}")
         return None, ""
+
+    def has_left(self) -> bool:
+        """True once the projectile has left the target: its tail (nose tip minus the length)
+        is more than :data:`EXIT_MARGIN` diameters past the rear face ``z = thickness`` and no
+        contact or wall force has acted on it for the time it takes to fly :data:`EXIT_QUIET`
+        diameters at its current axial velocity (which must be > 0). Fragments that fly with
+        the projectile keep touching it now and then: while they do, it has not left, and its
+        velocity is still being changed by them."""
+        depth, vel = self.nose()
+        d = self.scene.projectile.diameter
+        tail = depth - self.scene.projectile.length
+        if vel <= 0.0 or tail <= self.scene.target.thickness + EXIT_MARGIN * d:
+            return False
+        return self.t - self.t_touched >= EXIT_QUIET * d / vel
 
     def frames(self, every: int = 1) -> Iterator[Frame]:
         """Run to a stop criterion, yielding a :class:`Frame` every ``every`` steps and at the end."""
@@ -374,6 +412,7 @@ class Simulation:
                 inside_body(self.target.state.x, self.body.surface()))),
             "max_particles_inside_per_step": int(self.max_particles_inside),
             **self._body_diagnostics(),
+            **(self.target.summary(self.body) if self.scene.target.model == "rigid_wall" else {}),
         }
 
     def _body_diagnostics(self) -> dict[str, float]:
@@ -402,6 +441,7 @@ class Simulation:
                 "contact_work": np.float64(self.contact_work),
                 "wall_work": np.float64(self.wall_work),
                 "f_contact_z": np.float64(self.f_contact_z),
+                "t_touched": np.float64(self.t_touched),
                 "e0": np.float64(self.e0), "p0": np.float64(self.p0),
                 "max_step_momentum_error": np.float64(self.max_step_momentum_error),
                 "max_particles_inside": np.int64(self.max_particles_inside),
@@ -423,6 +463,7 @@ class Simulation:
         self.contact_work = float(loop["contact_work"])
         self.wall_work = float(loop.get("wall_work", 0.0))
         self.f_contact_z = float(loop["f_contact_z"])
+        self.t_touched = float(loop.get("t_touched", self.t))
         self.e0 = float(loop["e0"])
         self.p0 = float(loop["p0"])
         self.max_step_momentum_error = float(loop["max_step_momentum_error"])
@@ -548,13 +589,16 @@ def run_scene(scene, out_dir: str | Path, resume: bool = False, progress: bool =
     if not interrupted and sim.status != "unstable":
         writer.save_checkpoint(sim.get_state(), time=sim.t)
     do_render = out.render if render is None else render
-    if do_render and every_frame:
+    if do_render and every_frame and not len(sim.target.state.m):
+        log.warning("final.png is not rendered: the target has no particles (the projectile's "
+                    "frames are in frames/projectile.pvd)")
+    elif do_render and every_frame:
         from .render import render_run
 
         png = render_run(writer.out_dir, field="damage", frame=-1,
-                         out_png=Path(writer.out_dir) / "final.png")
+                         out_png=Path(writer.out_dir) / "final.png", crop=True)
         if png is None:
-            log.warning("final.png was not rendered (no working off-screen VTK backend)")
+            log.warning("final.png was not rendered (the rendering subprocess failed)")
     return summary
 
 

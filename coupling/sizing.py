@@ -18,11 +18,20 @@ The rules (``P`` = Forrestal's depth at the striking velocity,
   level k has spacing dx 2^k, 1 level = uniform): one doubling per factor 2 in radius outside the
   core, reduced until the coarsest spacing ``dx 2^(levels-1)`` is <= min(radius, thickness) / 2
   (sph's own limit).
-- ``end_time = 5 max(P, l_n) / v + 0.2 ms + standoff / v``: the projectile decelerates to rest, so its
-  mean velocity is about v/2 (time to stop about 2 P / v); the factor 5 and 0.2 ms cover the
-  slower final crawl, the rebound of the elastic projectile and the code's deeper shots below
-  about 400 m/s (1.7 P at 100-200 m/s, docs/results.md). A run that stops ends there: the end
-  time only bounds the runs that do not.
+- ``end_time = k s / v + 0.2 ms + standoff / v`` with the path ``s = max(P, l_n)`` and k = 5:
+  the projectile decelerates to rest, so its mean velocity is about v/2 (time to stop about
+  2 P / v); the factor 5 and 0.2 ms cover the slower final crawl, the rebound of the elastic
+  projectile and the code's deeper shots below about 400 m/s (1.7 P at 100-200 m/s,
+  docs/results.md). A slab, a target thinner than the semi-infinite rule above
+  (``thickness < 1.6 P + 2 l_n``, so given explicitly), may be perforated: there the path is
+  the exit path ``s = thickness + L + 2 d`` (L the projectile length), which takes the tail one
+  diameter past the rear face and then one more diameter of free flight, the exit test of
+  :meth:`coupling.simulation.Simulation.has_left` (``EXIT_MARGIN + EXIT_QUIET`` diameters),
+  and k = 3 allows a mean velocity down to a third of the striking velocity. A shot that stops
+  ends ``stopped`` earlier, whatever the end time.
+- ``target.dx`` has no ``"auto"``, but a scene file that leaves it out gets the production
+  spacing for its projectile, :func:`production_dx`: ``DEFAULT_DX d / DEFAULT_DX_DIAMETER``, the
+  same particles per diameter as the grout scene's default spacing.
 - ``numerics.friction_v_reg = max(1e-3 v, 1 mm/s)``: the friction is regularised below a
   thousandth of the striking velocity (full Coulomb friction at any slip that matters).
 - ``numerics.wall = "particles"`` where ``dx <= projectile radius / WALL_MIN_PARTICLES`` and
@@ -35,6 +44,15 @@ The rules (``P`` = Forrestal's depth at the striking velocity,
   constant the rules of ``sph.concrete`` derive written out (:meth:`MaterialSpec.resolved`), so
   the resolved ``scene.toml`` repeats the run even if the rules change.
 
+A rigid wall (``target.model = "rigid_wall"``, :func:`resolve_wall`) is the half-space z >= 0:
+its radius, thickness and core are infinite (never written: a wall's target table is its model
+alone), and ``end_time = 2 rho L v / A + 8 L / c0 + standoff / v``, ``L`` the projectile's length,
+``A`` the Johnson-Cook yield stress of an elastoplastic body (the time for the yield stress on the
+initial section to stop the rod, twice; other bodies: no term), ``c0 = sqrt(E / rho)`` (the rebound
+and its averaging, coupling/rigid_wall.py, take 2 + 4 wave transits). Measured (208 m/s, L0
+25.4 mm, 0.5 mm mesh): the rod leaves the wall at 29.9 us, the run ends at 47.8 us, the cap is
+145 us.
+
 Explicit values are kept (and validated, never clipped); the resolved scene is validated again,
 so an explicit core larger than an auto target is still reported, and a target of more than
 :data:`MAX_PARTICLES` is refused.
@@ -46,6 +64,7 @@ import logging
 import math
 from dataclasses import fields, replace
 
+from . import sections
 from .errors import SceneError
 from .scene_toml import validate_scene
 from .sections import AUTO, TargetSpec, check_range
@@ -58,6 +77,18 @@ WALL_MIN_PARTICLES = 2.0
 
 #: The most SPH particles a scene may ask for (about 400 bytes each with the neighbour list).
 MAX_PARTICLES = 2e7
+
+#: The projectile diameter :data:`coupling.sections.DEFAULT_DX` is the production spacing of:
+#: the grout scene's (``forrestal``, Forrestal et al. 1996: 12.9 mm) [m].
+DEFAULT_DX_DIAMETER = 0.0129
+
+
+def production_dx(diameter: float) -> float:
+    """The production particle spacing [m] for a projectile of ``diameter`` [m]:
+    ``DEFAULT_DX * (diameter / DEFAULT_DX_DIAMETER)``, the grout scene's particles per diameter
+    (``DEFAULT_DX`` itself at 12.9 mm, exactly). Read at call time, so a new ``DEFAULT_DX``
+    moves every scene that leaves ``target.dx`` out."""
+    return sections.DEFAULT_DX * (diameter / DEFAULT_DX_DIAMETER)
 
 
 def check_particle_count(t: TargetSpec) -> None:
@@ -80,6 +111,8 @@ def check_particle_count(t: TargetSpec) -> None:
 def resolve(scene):
     """A copy of ``scene`` (:class:`coupling.scene.Scene`) with every ``"auto"`` filled in by the
     rules of the module docstring; :class:`SceneError` if a sized value is out of its range."""
+    if scene.target.model == "rigid_wall":
+        return resolve_wall(scene)
     d = scene.projectile.diameter
     ln = scene.projectile.nose_length()
     depth = scene.reference_depth()
@@ -104,7 +137,13 @@ def resolve(scene):
     if end_time == AUTO:
         # max(depth, l_n): below Forrestal's threshold velocity his small-velocity depth
         # is shorter than the nose, and the code's depth there is about twice his
-        end_time = 5.0 * max(depth, ln) / scene.impact.velocity + 2e-4 \
+        path, k = max(depth, ln), 5.0
+        if thickness < 1.6 * depth + 2.0 * ln:       # a slab: the exit path
+            from .simulation import EXIT_MARGIN, EXIT_QUIET
+
+            path = thickness + scene.projectile.length + (EXIT_MARGIN + EXIT_QUIET) * d
+            k = 3.0
+        end_time = k * path / scene.impact.velocity + 2e-4 \
             + scene.impact.standoff / scene.impact.velocity
     v_reg = scene.numerics.friction_v_reg
     if v_reg == AUTO:
@@ -134,6 +173,28 @@ def resolve(scene):
                              f"{section}.{key} explicitly)") from None
     validate_scene(out)
     check_particle_count(out.target)
+    return out
+
+
+def resolve_wall(scene):
+    """A copy of a rigid-wall ``scene`` with its ``"auto"`` values filled in (module docstring)."""
+    p, v = scene.projectile, scene.impact.velocity
+    end_time = scene.numerics.end_time
+    if end_time == AUTO:
+        rho = p.effective_mass() / p.volume()
+        end_time = 8.0 * p.length / math.sqrt(p.E / rho) + scene.impact.standoff / v
+        if p.model == "elastoplastic":
+            from fem.johnson_cook import resolve_material
+
+            end_time += 2.0 * rho * p.length * v / resolve_material(p.steel).A
+    v_reg = scene.numerics.friction_v_reg
+    if v_reg == AUTO:
+        v_reg = max(1e-3 * v, 1e-3)
+    wall = replace(scene.target, radius=math.inf, thickness=math.inf, core_radius=math.inf,
+                   core_depth=math.inf, grading=1)
+    out = replace(scene, target=wall, numerics=replace(scene.numerics, end_time=float(end_time),
+                                                       friction_v_reg=float(v_reg)))
+    validate_scene(out)
     return out
 
 
