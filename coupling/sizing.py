@@ -192,8 +192,9 @@ def resolve_wall(scene):
         v_reg = max(1e-3 * v, 1e-3)
     wall = replace(scene.target, radius=math.inf, thickness=math.inf, core_radius=math.inf,
                    core_depth=math.inf, grading=1)
-    out = replace(scene, target=wall, numerics=replace(scene.numerics, end_time=float(end_time),
-                                                       friction_v_reg=float(v_reg)))
+    numerics = replace(scene.numerics, wall="penalty", end_time=float(end_time),
+                       friction_v_reg=float(v_reg))
+    out = replace(scene, target=wall, numerics=numerics)
     validate_scene(out)
     return out
 

@@ -9,11 +9,12 @@ Question
     against striking velocity with the reference curve; a table of the relative error per shot.
 
 Command
-    ``.venv/bin/python examples/paper_sweep.py [--dx 0.0015] [--workers 2]``
+    ``.venv/bin/python examples/paper_sweep.py [--dx 0.002] [--workers 2]``
     (``--smoke``: dx 4 mm, 50 us, two velocities, a few seconds; writes to a temporary directory).
 
     The runs are a ``coupling.sweep.sweep`` of the built-in ``forrestal`` scene (rigid
-    projectile, graded lattice, Balsara-switched viscosity, contact thickness 0.25) with
+    projectile, graded lattice, the default numerics: Cullen & Dehnen viscosity, h from the
+    density, wall particles with the penalty backstop at contact thickness 0.25) with
     ``numerics.threads = 1`` per case and 40 VTK frames per run (for Fig. 7, see
     ``examples/render_targets.py``). Finished cases in ``RUNS/paper_dx<mm>/`` are skipped,
     so re-running only re-plots.
@@ -46,7 +47,7 @@ from examples.common import (RUNS, SMOKE, case_summaries, history, machine_note,
 #: The striking velocities of Song & Cai (2003) / Forrestal et al. (1996) [m/s].
 VELOCITIES = (371.0, 590.0, 670.0, 722.0, 1126.0)
 #: The spacing the documents recommend for production runs [m] (see examples/convergence.py).
-PRODUCTION_DX = 0.0015
+PRODUCTION_DX = 0.002
 #: The sweep's per-case overrides: one numba thread (two cases run side by side on two cores),
 #: 40 frames for the pictures, no in-run rendering.
 OVERRIDES = {"output.frames": 40, "output.render": False, "numerics.threads": 1}

@@ -208,7 +208,7 @@ def test_resolved_sizes_from_forrestal_depth(forrestal):
     assert t.grading == 1 + math.floor(math.log2(t.radius / t.core_radius))     # = 4 levels
     assert t.grading == 4
     assert forrestal.with_values({"target.grading": "none"}).target.grading == 1
-    assert run.numerics.end_time == pytest.approx(3 * depth / 670.0 + 2e-4, rel=1e-9)
+    assert run.numerics.end_time == pytest.approx(5 * depth / 670.0 + 2e-4, rel=1e-9)
 
 
 def test_friction_regularisation_is_a_scene_key(forrestal):
