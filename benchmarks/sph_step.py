@@ -16,7 +16,7 @@ Run::
     python benchmarks/sph_step.py --sweep                              # 5k/20k/100k/400k x 1/2 threads
     python benchmarks/sph_step.py --profile --threads 1                # CPU time per numba kernel
     python benchmarks/sph_step.py --neighbours --threads 2             # neighbour-list build only
-    python benchmarks/sph_step.py --numerics scene --threads 2         # the scenes' default numerics
+    python benchmarks/sph_step.py --numerics scene --threads 2         # the scenes' numerics
 
 ``--numerics``: ``paper`` (default; ``sph.SPHNumerics()``: eqs. 8-9 as printed, h from the area),
 ``balsara`` (the scenes' numerics before the numerics issue: Balsara's factor, h from the area)

@@ -36,7 +36,8 @@ import numpy as np
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from examples.common import machine_note, markdown_table, reference_depth, save_figure, study_parser  # noqa: E402
+from examples.common import (machine_note, markdown_table, reference_depth,  # noqa: E402
+                             save_figure, study_parser)
 
 FIGURES = Path(__file__).resolve().parent.parent / "docs" / "figures"
 OVERRIDES = {"output.frames": 0, "output.render": False, "numerics.threads": 1,

@@ -22,8 +22,8 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 from coupling.scene import load_scene  # noqa: E402
-from examples import (common, convergence, knobs, paper_sweep, rigid_vs_elastic,  # noqa: E402
-                      target_size, taylor_4340)
+from examples import (common, convergence, knobs, nose_force, paper_sweep,  # noqa: E402
+                      rigid_vs_elastic, target_size, taylor_4340)
 
 
 def _fake_case(root: Path, name: str, scene, **summary) -> Path:
@@ -159,6 +159,31 @@ def test_taylor_4340_table_and_figure(tmp_path, capsys):
     assert shots == list(taylor_4340.SHOTS)          # the validation file, as written out
     rows = [taylor_4340.run_shot(shot, 0.001) for shot in shots]
     png = taylor_4340.profile_figure(rows, shots, tmp_path / "profile.png")
+    assert png.is_file() and png.stat().st_size > 10_000
+
+
+def test_nose_force_is_forrestals_model(scene670):
+    """Forrestal's force by hand (coupling/reference.py's S and N*): the tunnel force at the given
+    velocity beyond 2 d, linear in depth before it and continuous at 2 d with his model's V1."""
+    from coupling.reference import forrestal_nstar, forrestal_s
+
+    d, m, v0 = 0.0129, scene670.projectile.effective_mass(), 670.0
+    area, s, n = np.pi * d * d / 4.0, forrestal_s(14e6), forrestal_nstar(3.0)
+    v1sq = (m * v0**2 - np.pi / 2 * d**3 * s * 14e6) / (m + np.pi / 2 * d**3 * n * 2440.0)
+    z = np.array([0.5 * d, 2.0 * d, 0.2])
+    v = np.array([660.0, np.sqrt(v1sq), 300.0])
+    f = nose_force.forrestal_force(scene670, z, v)
+    tunnel = area * (s * 14e6 + n * 2440.0 * v**2)
+    assert f[1:] == pytest.approx(tunnel[1:], rel=1e-12)
+    assert f[0] == pytest.approx(0.25 * tunnel[1], rel=1e-12)
+
+
+def test_smoke_nose_force(capsys):
+    """examples/nose_force.py --smoke: one 4 mm, 50 us run, its table and figure."""
+    assert nose_force.main(["--smoke"]) == 0
+    out = capsys.readouterr().out
+    assert "| 4 mm |" in out
+    png = Path(out.strip().splitlines()[-1].split(" (")[0])
     assert png.is_file() and png.stat().st_size > 10_000
 
 
