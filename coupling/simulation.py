@@ -42,6 +42,13 @@ STATUSES = ("stopped", "rebounded", "perforated", "end_time", "unstable", "inter
 #: a time step below this fraction of the first step is a collapse (status ``unstable``)
 DT_COLLAPSE = 1e-3
 
+#: the projectile is at rest (status ``stopped``) once its velocity is below this fraction of
+#: the striking velocity: a projectile at rest in the target can creep on at a few tenths of a
+#: percent of v0 (measured: 0.1-0.2 m/s for minutes of simulated ms at 60 m/s, 3 mm, with the
+#: wall particles), and the depth it would still gain from 0.5 % of v0 is of order 2.5e-5 of
+#: the whole path (v^2 / 2a against v0^2 / 2a) [-]
+REST_FRACTION = 0.005
+
 #: the projectile has left the slab (status ``perforated``) once its tail is this many projectile
 #: diameters past the rear face ``z = thickness`` ...
 EXIT_MARGIN = 1.0
@@ -331,7 +338,7 @@ class Simulation:
             return "perforated", (f"the projectile left the slab at {vel:.1f} m/s (tail "
                                   f"{(tail - t.thickness) / mm:.1f} mm past the rear face, "
                                   f"untouched for {(self.t - self.t_touched) * 1e6:.0f} us)")
-        if vel <= 0.0:
+        if vel <= REST_FRACTION * self.v0:
             if vel < -0.05 * self.v0 or depth < 0.0:
                 return "rebounded", f"the projectile rebounded at {vel:.1f} m/s"
             return "stopped", f"the projectile came to rest at a depth of {self.max_depth / mm:.1f} mm"

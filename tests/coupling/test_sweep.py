@@ -127,8 +127,8 @@ def test_make_cases_combinations_order_and_resolution():
     assert (c.velocity, c.dx, c.model) == (670.0, 0.0025, "elastic")
     s = c.scene
     assert s.is_resolved() and s.numerics.cfl == 0.25 and s.impact.velocity == 670.0
-    # each case is resolved at its own velocity: end_time = 3 P(v) / v + 0.2 ms
-    assert s.numerics.end_time == pytest.approx(3 * s.reference_depth() / 670.0 + 2e-4, rel=1e-12)
+    # each case is resolved at its own velocity: end_time = 5 P(v) / v + 0.2 ms
+    assert s.numerics.end_time == pytest.approx(5 * s.reference_depth() / 670.0 + 2e-4, rel=1e-12)
     # defaults: the scene's dx and model; a repeated velocity is run once
     default = sw.make_cases(load_scene("forrestal"), [670, "670 m/s"])
     assert [c.name for c in default] == ["v0670_dx0.002_rigid"]
