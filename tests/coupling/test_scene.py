@@ -267,5 +267,10 @@ def test_resolved_is_idempotent_and_warns_for_coarse_dx(forrestal, caplog):
     assert "fewer than 3 particles across the projectile radius" in caplog.text
     caplog.clear()
     with caplog.at_level("WARNING", logger="coupling.scene"):
+        coarse = forrestal.with_dx("4 mm").resolved()          # 1.6 spacings per radius
+    assert coarse.numerics.wall == "penalty"
+    assert "no wall particles, the penalty contact alone" in caplog.text
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="coupling.scene"):
         forrestal.with_dx("2 mm").resolved()
     assert caplog.text == ""

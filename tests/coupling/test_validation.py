@@ -1,9 +1,11 @@
 """Full coupled shots against the Forrestal reference (docs/physics.md section 4).
 
-Coarse (dx = 4 mm) full-length runs stay in the default suite (about 10-40 s each); the slow tests
-run the default production spacing (2 mm). The tolerances are the issue's: a coarse rigid shot at
-670 m/s within 25 % of 0.346 m, depths increasing with velocity, an elastic projectile at 371 m/s
-within 5 % of the rigid one.
+Coarse (dx = 3 mm, the coarsest spacing with wall particles: 4 mm falls back to the penalty
+contact and is for smoke tests only, +25 % at 670 m/s and 2.4x at 371 m/s) full-length runs
+stay in the default suite (about 20-60 s each); the slow tests run the default production
+spacing (2 mm). The checks: a coarse rigid shot at 670 m/s within 15 % of 0.346 m, depths
+increasing with velocity and within a factor 2 of Forrestal's curve, an elastic projectile at
+371 m/s within 5 % of the rigid one.
 """
 
 import json
@@ -14,7 +16,7 @@ from coupling.cli import main
 from coupling.scene import load_scene
 from coupling.simulation import simulate
 
-COARSE = 0.004  # for the trends; the accuracy check uses 3 mm
+COARSE = 0.003  # the coarsest spacing with the wall particles (module docstring)
 
 
 def _shot(velocity, dx=COARSE, model="rigid", **values):
@@ -29,13 +31,18 @@ def coarse_670():
     return _shot(670.0)
 
 
-def test_coarse_rigid_670_within_15_percent():
+@pytest.fixture(scope="module")
+def coarse_371():
+    return _shot(371.0)
+
+
+def test_coarse_rigid_670_within_15_percent(coarse_670):
     """dx = 3 mm against Forrestal's 0.346 m. The band: the scatter of nominally equal shots
     about his fit (about 10 %, docs/physics.md section 9) plus the converged model's own
     offset from it (-6 %, the convergence study in docs/results.md, 1-2 mm); the 3 mm run
     itself is not part of the band (it gave +0.1 %, which is the -6 % and a +6 % spacing
     error together, so this test says nothing finer than 15 %)."""
-    s = _shot(670.0, dx=0.003)
+    s = coarse_670
     assert s["status"] == "stopped"
     assert s["reference_depth_m"] == pytest.approx(0.346, rel=0.005)
     assert s["penetration_depth_m"] == pytest.approx(0.346, rel=0.15)
@@ -44,8 +51,8 @@ def test_coarse_rigid_670_within_15_percent():
     assert s["energy_error"] < 0.02
 
 
-def test_depth_increases_with_velocity(coarse_670):
-    d371 = _shot(371.0)["penetration_depth_m"]
+def test_depth_increases_with_velocity(coarse_670, coarse_371):
+    d371 = coarse_371["penetration_depth_m"]
     d1126 = _shot(1126.0)["penetration_depth_m"]
     assert d371 < coarse_670["penetration_depth_m"] < d1126
     # and each stays within a factor 2 of Forrestal's curve at this coarse spacing
@@ -53,8 +60,8 @@ def test_depth_increases_with_velocity(coarse_670):
     assert 0.755 / 2 < d1126 < 0.755 * 2
 
 
-def test_elastic_projectile_at_371_matches_rigid():
-    rigid = _shot(371.0)
+def test_elastic_projectile_at_371_matches_rigid(coarse_371):
+    rigid = coarse_371
     elastic = _shot(371.0, model="elastic")
     assert elastic["status"] in ("stopped", "rebounded")
     assert elastic["penetration_depth_m"] == pytest.approx(rigid["penetration_depth_m"], rel=0.05)
