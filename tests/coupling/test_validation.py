@@ -5,7 +5,7 @@ contact and is for smoke tests only, +25 % at 670 m/s and 2.4x at 371 m/s) full-
 stay in the default suite (about 20-60 s each); the slow tests run the default production
 spacing (2 mm). The checks: a coarse rigid shot at 670 m/s within 15 % of 0.346 m, depths
 increasing with velocity and within a factor 2 of Forrestal's curve, an elastic projectile at
-371 m/s within 5 % of the rigid one.
+371 m/s within 5 % of the rigid one (at 2 mm).
 """
 
 import json
@@ -60,9 +60,14 @@ def test_depth_increases_with_velocity(coarse_670, coarse_371):
     assert 0.755 / 2 < d1126 < 0.755 * 2
 
 
-def test_elastic_projectile_at_371_matches_rigid(coarse_371):
-    rigid = coarse_371
-    elastic = _shot(371.0, model="elastic")
+def test_elastic_projectile_at_371_matches_rigid():
+    """At 2 mm (the production spacing): a 4340 projectile at 371 m/s barely deforms, so the
+    elastic body must give the rigid depth within 5 % (measured +0.04 %). At 3 mm, 2.2
+    spacings across the radius, the wall particles on the elastic surface give +5.4 %
+    (docs/results.md): the check is made where the wall is resolved."""
+    rigid = _shot(371.0, dx=0.002)
+    elastic = _shot(371.0, dx=0.002, model="elastic")
+    assert rigid["status"] == "stopped"
     assert elastic["status"] in ("stopped", "rebounded")
     assert elastic["penetration_depth_m"] == pytest.approx(rigid["penetration_depth_m"], rel=0.05)
 
