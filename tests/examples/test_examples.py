@@ -3,7 +3,9 @@
 Fast tier (default): the table arithmetic on hand-made run directories (depth error, change
 against the finest run, Pareto front, elastic/rigid ratios), the moving average, the Forrestal
 reference of the scene, the tracking runner against the plain loop, and the smoke mode of
-``examples/rigid_vs_elastic.py`` (one Dask worker, two 4 mm / 50 us runs).
+``examples/rigid_vs_elastic.py`` (one Dask worker, two 4 mm / 50 us runs); the validation
+report's Recht-Ipson fit against hand-made points, its tables on hand-made case directories and
+its smoke mode (seven coarse runs on one worker, ~40 s).
 Slow tier (``-m slow``): the smoke modes of the other scripts (a Dask cluster start-up each,
 ~15-25 s on the loaded 2-core machine) and the rendering one (VTK subprocesses, ~50 s).
 Matplotlib runs with the Agg backend; rendering only through ``coupling.render.render_run``
@@ -22,7 +24,8 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 from coupling.scene import load_scene  # noqa: E402
-from examples import common, convergence, knobs, paper_sweep, rigid_vs_elastic, target_size  # noqa: E402
+from examples import (common, convergence, knobs, paper_sweep, rigid_vs_elastic,  # noqa: E402
+                      target_size, validation)
 
 
 def _fake_case(root: Path, name: str, scene, **summary) -> Path:
@@ -183,3 +186,89 @@ def test_richardson_recovers_order_and_limit():
     assert d0 == pytest.approx(0.35, abs=1e-9)
     with pytest.raises(ValueError):
         convergence.richardson(h, [0.3, 0.32, 0.31])          # not monotonic
+
+
+# --------------------------------------------------------------------------------------------
+# examples/validation.py
+# --------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("a, p, v_bl", [(0.9, 2.0, 330.0), (0.8, 3.2, 250.0)])
+def test_recht_ipson_fit_recovers_its_constants(a, p, v_bl):
+    """Points of a known Recht-Ipson curve (and one stopped shot below its limit) give back
+    a, p and v_bl; two perforations alone fit p = 2."""
+    vs = np.array([200.0, 360.0, 450.0, 600.0, 750.0, 1050.0])
+    vr = validation.recht_ipson(vs, a, p, v_bl)
+    assert vr[0] == 0.0 and vr[1] > 0.0
+    fit = validation.recht_ipson_fit(vs, vr)
+    assert (fit["a"], fit["p"], fit["v_bl"]) == pytest.approx((a, p, v_bl), rel=1e-4)
+    assert fit["n"] == 5 and fit["rms"] < 1e-3
+    two = validation.recht_ipson_fit([300.0, 600.0, 900.0], [0.0, 0.9 * (600**2 - 330**2) ** 0.5,
+                                                             0.9 * (900**2 - 330**2) ** 0.5])
+    assert (two["p"], two["a"], two["v_bl"]) == pytest.approx((2.0, 0.9, 330.0), rel=1e-5)
+    assert validation.recht_ipson_fit([300.0, 600.0], [0.0, 400.0]) is None
+
+
+def test_recht_ipson_fit_keeps_the_limit_between_stopped_and_perforated():
+    """The limit is bounded by the fastest stopped shot and the slowest perforation."""
+    vs = [301.0, 360.0, 381.0, 434.0, 606.0]
+    vr = [0.0, 67.0, 136.0, 214.0, 449.0]               # Hanchak's measured points
+    fit = validation.recht_ipson_fit(vs, vr)
+    assert 301.0 <= fit["v_bl"] < 360.0
+
+
+def test_read_shots_gives_both_series():
+    h = validation.read_shots(validation.SERIES["hanchak1992"].data)
+    f = validation.read_shots(validation.SERIES["forrestal1996_concrete"].data)
+    assert len(h) == 8 and len(f) == 10
+    assert (h[0]["shot"], h[0]["striking_velocity_m_s"], h[0]["residual_velocity_m_s"]) == \
+        ("1-0068", 301.0, 0.0)
+    assert (f[3]["shot"], f[3]["striking_velocity_m_s"], f[3]["depth_m"]) == ("LROD-4", 651.0, 0.78)
+
+
+def test_validation_tables_on_hand_made_cases(tmp_path):
+    """The tables match a finished case to its shot by velocity and spacing: the error, the
+    energy the slab took, a stopped shot's residual 0, and the goals on those rows."""
+    slab = load_scene("hanchak1992").resolved()
+    dx = slab.target.dx
+    d = tmp_path / "hanchak1992"
+    _fake_case(d, "a", slab.with_velocity(749.0), impact_velocity_m_s=749.0, dx_m=dx,
+               status="perforated", residual_velocity_m_s=600.0)
+    _fake_case(d, "b", slab.with_velocity(301.0), impact_velocity_m_s=301.0, dx_m=dx,
+               status="stopped", residual_velocity_m_s=None)
+    _fake_case(d, "c", slab.with_velocity(606.0), impact_velocity_m_s=606.0, dx_m=2 * dx,
+               status="perforated", residual_velocity_m_s=500.0)          # another spacing
+    shots = validation.read_shots(validation.SERIES["hanchak1992"].data)
+    rows = {r["shot"]: r for r in validation.hanchak_table(d, shots, dx)}
+    assert rows["1-0054"]["error"] == pytest.approx(600.0 / 615.0 - 1.0)
+    assert rows["1-0054"]["energy_computed"] == pytest.approx(0.25 * (749.0**2 - 600.0**2))
+    assert rows["1-0068"]["computed"] == 0.0 and rows["1-0068"]["error"] is None
+    assert rows["1-0068"]["difference"] == 0.0
+    assert rows["1-0064"]["status"] == "not run" and rows["1-0064"]["computed"] is None
+    rod = load_scene("forrestal1996_concrete").resolved()
+    f_dir = tmp_path / "forrestal1996_concrete"
+    _fake_case(f_dir, "x", rod.with_velocity(651.0), impact_velocity_m_s=651.0,
+               dx_m=rod.target.dx, penetration_depth_m=0.702)
+    f_shots = validation.read_shots(validation.SERIES["forrestal1996_concrete"].data)
+    f_rows = validation.forrestal_table(f_dir, f_shots, rod.target.dx)
+    assert f_rows[3]["error"] == pytest.approx(0.702 / 0.78 - 1.0)          # -10 %: outside
+    g = validation.goals(list(rows.values()), f_rows)
+    assert (g["depth_n"], g["depth_within"], g["depth_met"]) == (1, 0, False)
+    # 749 m/s is within 5 % (-2.4 %), but three of the four shots above 600 m/s are not run
+    assert (g["residual_n"], g["residual_within"], g["residual_total"]) == (1, 1, 4)
+    assert not g["residual_met"]
+    assert g["fit"] is None                                                 # one perforation
+
+
+def test_smoke_validation(capsys):
+    assert validation.main(["--smoke"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    md = Path(out[-2])
+    text = md.read_text()
+    for shot in ("1-0064", "1-0054", "LROD-4", "LROD-10"):
+        assert f"| {shot} |" in text
+    assert "perforated" in text and "Recht-Ipson" in text
+    for line in out:
+        if line.endswith(".png"):
+            from PIL import Image
+            image = np.asarray(Image.open(line).convert("L"), dtype=float)
+            assert image.std() > 10.0                                       # not blank
