@@ -44,7 +44,8 @@ Cost measured
 Output files
     ``docs/validation.md``, ``docs/figures/validation_hanchak.png`` (residual against striking
     velocity) and ``docs/figures/validation_forrestal1996.png`` (depth against striking velocity);
-    ``RUNS/validation/provenance.json`` (the commit of each session of runs).
+    ``RUNS/validation/provenance.json`` (the commit of each session of runs); the table of
+    README's Validation section (between its ``<!-- validation:... -->`` markers).
 """
 
 from __future__ import annotations
@@ -792,6 +793,26 @@ def readme_table(result: Mapping[str, Any]) -> str:
                           rows)
 
 
+#: The markers between which :func:`update_readme` writes the table into README.md.
+README_MARKERS = ("<!-- validation:begin -->", "<!-- validation:end -->")
+
+
+def update_readme(readme: Path, table: str) -> bool:
+    """Put ``table`` between the :data:`README_MARKERS` of ``readme`` (the rest untouched);
+    False (nothing written) when the file or a marker is missing."""
+    readme = Path(readme)
+    if not readme.is_file():
+        return False
+    text = readme.read_text(encoding="utf-8")
+    begin, end = README_MARKERS
+    i, j = text.find(begin), text.find(end)
+    if i < 0 or j < i:
+        return False
+    readme.write_text(text[:i + len(begin)] + "\n" + table.strip() + "\n" + text[j:],
+                      encoding="utf-8")
+    return True
+
+
 def parse_velocities(text: str | None) -> list[float] | None:
     """``"405,651"`` -> [405.0, 651.0]; None -> None (every shot); ``""`` -> [] (none)."""
     if text is None:
@@ -807,6 +828,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-fine", action="store_true", help="no fine-spacing runs")
     parser.add_argument("--figures", type=Path, default=DOCS / "figures")
     parser.add_argument("--md", type=Path, default=DOCS / "validation.md")
+    parser.add_argument("--readme", type=Path, default=ROOT / "README.md",
+                        help="the README whose Validation table is rewritten (not in --smoke)")
     args = parser.parse_args(argv)
     t0, note0 = time.perf_counter(), machine_note()
     fine = None if args.fine_velocities is None and not args.no_fine else \
@@ -824,7 +847,10 @@ def main(argv: list[str] | None = None) -> int:
             run(root, workers=args.workers,
                 fine=None if fine is None else {n: fine for n in SERIES})
     result = report(root, dxs, figures, md, smoke=args.smoke)
-    print(readme_table(result))
+    table = readme_table(result)
+    print(table)
+    if not args.smoke and update_readme(args.readme, table):
+        print(f"{args.readme}: the Validation table updated")
     for path in result["figures"]:
         print(path)
     print(md)

@@ -272,3 +272,15 @@ def test_smoke_validation(capsys):
             from PIL import Image
             image = np.asarray(Image.open(line).convert("L"), dtype=float)
             assert image.std() > 10.0                                       # not blank
+
+
+def test_update_readme_replaces_only_between_the_markers(tmp_path):
+    begin, end = validation.README_MARKERS
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n\n{begin}\nold\n{end}\n\nrest\n")
+    assert validation.update_readme(readme, "| a |\n| --- |\n")
+    assert validation.update_readme(readme, "| b |\n| --- |\n")            # again: replaced
+    assert readme.read_text() == f"# x\n\n{begin}\n| b |\n| --- |\n{end}\n\nrest\n"
+    readme.write_text("no markers\n")
+    assert not validation.update_readme(readme, "| c |")
+    assert readme.read_text() == "no markers\n"
