@@ -388,7 +388,7 @@ def plot_hanchak(tables: Mapping[str, Sequence[Mapping[str, Any]]],
     data_fit = fit_rows(rows, "measured")
     if data_fit is not None:
         ax.plot(grid, recht_ipson(grid, data_fit["a"], data_fit["p"], data_fit["v_bl"]), ":",
-                color="0.3", label=f"fit to the data, v_bl = {data_fit['v_bl']:.0f} m/s")
+                color="0.3", label=f"Recht-Ipson fit to the data, $v_{{bl}}$ = {data_fit['v_bl']:.0f} m/s")
     ax.plot([r["velocity"] for r in rows], [r["measured"] for r in rows], "o", color="k",
             ms=7, label="measured (Hanchak et al. 1992)")
     for label, marker, colour, line in STYLES:
@@ -403,7 +403,7 @@ def plot_hanchak(tables: Mapping[str, Sequence[Mapping[str, Any]]],
         fit = fit_rows(pts)
         if fit is not None:
             ax.plot(grid, recht_ipson(grid, fit["a"], fit["p"], fit["v_bl"]), line, color=colour,
-                    lw=1.2, label=f"Recht-Ipson fit, v_bl = {fit['v_bl']:.0f} m/s")
+                    lw=1.2, label=f"Recht-Ipson fit, $v_{{bl}}$ = {fit['v_bl']:.0f} m/s")
             ax.plot(fit["v_bl"], 0.0, "^", color=colour, ms=10, clip_on=False)
     thick = [r["thickness"] for t in tables.values() for r in t if r.get("thickness")]
     ax.set(xlabel="striking velocity [m/s]", ylabel="residual velocity [m/s]", xlim=(0.0, vmax),
@@ -430,11 +430,11 @@ def plot_forrestal(tables: Mapping[str, Sequence[Mapping[str, Any]]],
     v = np.linspace(0.9 * min(r["velocity"] for r in rows), 1.05 * max(r["velocity"] for r in rows),
                     200)
     ax.plot(v, np.asarray(reference_depth(scene, v)), "k-", lw=1.2,
-            label="Forrestal's equation, S = 82.6 fc^-0.544 (fc 51 MPa)")
+            label="Forrestal's equation, S = 82.6 $f_c^{-0.544}$ ($f_c$ = 51 MPa)")
     measured = np.array([r["measured"] for r in rows])
     ax.errorbar([r["velocity"] for r in rows], measured, yerr=DEPTH_GOAL * measured, fmt="o",
                 color="k", ms=6, capsize=3, lw=0.8,
-                label=f"measured (Forrestal et al. 1996), bars +-{100 * DEPTH_GOAL:.0f} %")
+                label=f"measured (Forrestal et al. 1996), bars ±{100 * DEPTH_GOAL:.0f} %")
     for label, marker, colour, _ in STYLES:
         pts = [r for r in tables.get(label, ()) if r["computed"] is not None]
         if pts:
