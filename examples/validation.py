@@ -618,81 +618,120 @@ def _relpath(path: Path, start: Path) -> str:
     return os.path.relpath(path, start).replace(os.sep, "/")
 
 
+def _ratio_range(group: Sequence[tuple[float, float, float]]) -> tuple[float, float, float]:
+    """(min, max, mean) of computed / measured energy over ``(v, computed, measured)``."""
+    ratios = [ec / em for _, ec, em in group]
+    return min(ratios), max(ratios), float(np.mean(ratios))
+
+
 def findings(h: Mapping[str, Sequence[Mapping[str, Any]]],
              f: Mapping[str, Sequence[Mapping[str, Any]]],
              g: Mapping[str, Mapping[str, Any]]) -> list[str]:
     """The paragraphs that say where the goals are missed and what the runs point to, every
-    number from the rows (production spacing first, the fine spacing's change beside it)."""
+    number from the rows (production spacing, with the fine spacing's change beside it); the
+    wording follows the signs and sizes of the numbers, so a re-run cannot leave it stale."""
+    from sph.materials import hjc_1993
+
     out = []
     hp, fp, gp = h["production"], f["production"], g["production"]
-    # Hanchak: the energy the slab takes, computed against measured, slow shots and fast ones
     pairs = [(r["velocity"], r["energy_computed"], r["energy_measured"]) for r in hp
              if r.get("energy_computed") is not None]
-    fit = gp["fit"]
-    data_fit = fit_rows(hp, "measured")
+    fit, data_fit = gp["fit"], fit_rows(hp, "measured")
     if pairs:
-        text = ["**The slabs (Hanchak, 48 MPa).**"]
+        text = ["**The slabs (Hanchak, 48 MPa, the HJC 1993 set).**"]
         if fit is not None and data_fit is not None:
-            word = "low" if fit["v_bl"] < LIMIT_BRACKET[0] else (
-                "high" if fit["v_bl"] > LIMIT_BRACKET[1] else "inside the bracket")
-            e_bl = 0.5 * 0.5 * fit["v_bl"] ** 2
-            e_data = 0.5 * 0.5 * data_fit["v_bl"] ** 2
+            lo, hi = LIMIT_BRACKET
+            where = ("below the measured bracket" if fit["v_bl"] < lo else
+                     "above the measured bracket" if fit["v_bl"] > hi else
+                     "inside the measured bracket")
+            mass = 0.5                       # kg, the scene's projectile (energies below)
+            e_bl, e_data = 0.5 * mass * fit["v_bl"] ** 2, 0.5 * mass * data_fit["v_bl"] ** 2
             text.append(
-                f"The computed ballistic limit is {fit['v_bl']:.0f} m/s at the production "
-                f"spacing (Recht-Ipson a = {fit['a']:.2f}, p = {fit['p']:.2f}, rms "
-                f"{fit['rms']:.0f} m/s over {fit['n']} perforations), "
-                + (f"{word}: " if word != "inside the bracket" else "inside the bracket; ")
-                + f"the same fit to the measured points gives {data_fit['v_bl']:.0f} m/s. "
-                f"A slab that stops the projectile below {fit['v_bl']:.0f} m/s takes at most "
-                f"{e_bl / 1e3:.1f} kJ from it, against {e_data / 1e3:.1f} kJ measured "
-                f"({100 * (e_bl / e_data - 1):+.0f} %).")
-        slow = [(v, ec, em) for v, ec, em in pairs if v <= RESIDUAL_ABOVE]
-        fast = [(v, ec, em) for v, ec, em in pairs if v > RESIDUAL_ABOVE]
+                f"The computed ballistic limit, {fit['v_bl']:.0f} m/s at the production spacing "
+                f"(Recht-Ipson a = {fit['a']:.2f}, p = {fit['p']:.2f}, rms {fit['rms']:.0f} m/s "
+                f"over {fit['n']} perforations), is {where} "
+                f"({lo:.0f}-{hi:.0f} m/s; the same fit to the measured points gives "
+                f"{data_fit['v_bl']:.0f} m/s). The energy a slab can take from a projectile it "
+                f"just stops, 0.5 m v_bl^2, is {e_bl / 1e3:.1f} kJ computed against "
+                f"{e_data / 1e3:.1f} kJ from the measured fit ({_pct(e_bl / e_data - 1, 0)}).")
+        slow = [p for p in pairs if p[0] <= RESIDUAL_ABOVE]
+        fast = [p for p in pairs if p[0] > RESIDUAL_ABOVE]
         parts = []
-        for name, group in (("below", slow), ("above", fast)):
-            if group:
-                ratios = [ec / em for _, ec, em in group]
-                parts.append(f"{name} {RESIDUAL_ABOVE:.0f} m/s the computed slab takes "
-                             f"{100 * min(ratios):.0f}-{100 * max(ratios):.0f} % of the "
-                             "measured energy loss 0.5 m (v_s^2 - v_r^2)")
+        for name, group in (("at or below", slow), ("above", fast)):
+            if group and all(em > 0 for _, _, em in group):
+                a, b, _ = _ratio_range(group)
+                parts.append(f"{name} {RESIDUAL_ABOVE:.0f} m/s it takes {100 * a:.0f}-"
+                             f"{100 * b:.0f} % of the measured loss")
         if parts:
-            text.append("Shot by shot, " + "; ".join(parts) + ".")
-        text.append(
-            "A deficit that is largest in the slow shots, where the projectile is in the slab "
-            "longest and the rear of the slab has time to fail before the nose arrives, points "
-            "at the slab's tension: HJC caps the hydrostatic tension at T (4 MPa here) and has "
-            "no tensile softening or scabbing energy, so the rear face spalls and lets go early; "
-            "the HJC 1993 constants were fitted to penetration (compression) data and their "
-            "T is a bound, not a fracture model. A per-shot retuning would hide this; one "
-            "constant set per concrete is kept, and the miss stands as measured.")
+            text.append("Shot by shot, against the measured energy loss 0.5 m (v_s^2 - v_r^2): "
+                        + "; ".join(parts) + ".")
+        if slow and fast:
+            slow_mean, fast_mean = _ratio_range(slow)[2], _ratio_range(fast)[2]
+            if slow_mean < fast_mean - 0.05:
+                text.append(
+                    "The computed slab falls further short the slower the shot, i.e. the longer "
+                    "the rear of the slab is loaded before the nose reaches it: that points at "
+                    "the slab's tension and scabbing, not at its compressive strength. HJC caps "
+                    f"the hydrostatic tension at T ({hjc_1993().T / 1e6:g} MPa for this set) "
+                    "with no tensile "
+                    "softening or fracture energy, and the HJC 1993 constants were fitted to "
+                    "penetration (compression) data: the rear face spalls and lets the "
+                    "projectile through with little work. Better there needs a tensile damage "
+                    "law (or the measured scabbing crater to check against), not a retuned "
+                    "constant per shot.")
+            elif fast_mean < slow_mean - 0.05:
+                text.append(
+                    "The computed slab falls further short the faster the shot: that points at "
+                    "the pressure-dependent (inertial) part of the resistance, HJC's strength "
+                    "and EOS at high pressure, rather than its tension.")
+            else:
+                text.append(
+                    "The shortfall is about the same fraction at every velocity: that points at "
+                    "the slab's overall strength rather than at one regime.")
         out.append(" ".join(text))
     errs = [r for r in fp if r.get("error") is not None]
     if errs:
-        eq = [r["equation"] / r["measured"] - 1.0 for r in errs]
-        text = ["**The 51 MPa series (Forrestal 1996, HJC from fc).**",
-                f"At the production spacing the computed depth is {_pct(gp['depth_mean'])} "
-                f"from the measured on average (mean absolute {_pct(gp['depth_mae'])[1:]}, "
-                f"{gp['depth_within']} of {gp['depth_n']} shots within "
-                f"{100 * DEPTH_GOAL:.0f} %). Forrestal's equation with the S of fc is "
-                f"{_pct(float(np.mean(eq)))} from the same shots on average, so the fc rules "
-                "do not start from a concrete weaker than the measured one."]
+        eq = float(np.mean([r["equation"] / r["measured"] - 1.0 for r in errs]))
+        mean = gp["depth_mean"]
+        text = ["**The 51 MPa series (Forrestal 1996, HJC constants from fc).**",
+                f"At the production spacing the computed depth is {_pct(mean)} from the measured "
+                f"on average (mean absolute {_pct(gp['depth_mae'])[1:]}; {gp['depth_within']} of "
+                f"{gp['depth_n']} shots run within {100 * DEPTH_GOAL:.0f} %). Forrestal's "
+                f"equation with the same fc (its S from the empirical fc rule) is "
+                f"{_pct(eq)} from the same shots."]
+        unfinished = [r for r in errs if r["status"] != "stopped"]
+        if unfinished:
+            text.append("Not stopped (the depth a lower bound): " + ", ".join(
+                f"{r['shot']} ({r['status']})" for r in unfinished) + ".")
         both = [(r, q) for r, q in zip(fp, f["fine"])
                 if r.get("computed") is not None and q.get("computed") is not None]
         if both:
             change = [q["computed"] / r["computed"] - 1.0 for r, q in both]
+            shots = ", ".join(f"{r['velocity']:.0f}" for r, _ in both)
             text.append(
-                f"The fine spacing ({len(both)} shots: "
-                + ", ".join(f"{r['velocity']:.0f}" for r, _ in both)
-                + f" m/s) moves the depth by {_pct(min(change))} to {_pct(max(change))}: "
-                "the depth still converges from below (README, Known limits), so part of the "
-                "shortfall is the spacing, not the constants.")
+                f"The fine spacing ({shots} m/s) moves the depth by {_pct(min(change))}"
+                + ("" if len(change) == 1 else f" to {_pct(max(change))}")
+                + (": the depth is not converged at the production spacing, and "
+                   + ("deeper" if np.mean(change) > 0 else "shallower")
+                   + " with refinement" if max(abs(c) for c in change) > 0.02 else
+                   ": within 2 %, converged for this purpose") + ".")
+        text.append(
+            "The constants of this concrete are all derived from fc and rho0 (the rules of "
+            "sph/concrete.py, anchored on the HJC 1993 set at 48 MPa), so a depth within the "
+            "tests' scatter says the rules carry from 48 to 51 MPa and 2440 to 2300 kg/m^3; "
+            "a systematic error of one sign would say the strength constants do not.")
         worst = max(errs, key=lambda r: abs(r["error"]))
         text.append(f"The largest miss is {worst['shot']} at {worst['velocity']:.0f} m/s "
-                    f"({_pct(worst['error'])}); the measured shots scatter themselves: LROD-8 "
-                    "and LROD-5 differ by 2 % in velocity and 17 % in depth.")
+                    f"({_pct(worst['error'])}).")
+        by = {r["shot"]: r for r in fp}
+        if "LROD-8" in by and "LROD-5" in by:
+            a, b = by["LROD-8"], by["LROD-5"]
+            text.append(f"The measured shots scatter themselves: LROD-8 and LROD-5 differ by "
+                        f"{100 * (b['velocity'] / a['velocity'] - 1):.0f} % in velocity and "
+                        f"{100 * (b['measured'] / a['measured'] - 1):.0f} % in depth.")
         cores = [r["computed"] / r["core"] for r in errs]
         text.append(f"No run was clipped by its target: the deepest reached "
-                    f"{100 * max(cores):.0f} % of its fine core's depth.")
+                    f"{100 * max(cores):.0f} % of its fine core's depth (the target is longer).")
         out.append(" ".join(text))
     return out
 
