@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import SceneError
+from .sections import WALL_UNUSED   # the keys a rigid wall's target leaves out
 from .reference import forrestal_depth
 from .scene_toml import (builtin_scenes, dumps_toml, parse_scene_tables, parse_toml, scene_source,
                          validate_scene)
@@ -133,7 +134,7 @@ class Scene:
     # -- serialisation ------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """The scene as a TOML-able dict (SI numbers, ``"auto"``, ``"none"``; ``mass`` left
-        out when it comes from the density)."""
+        out when it comes from the density; a rigid wall's target is its ``model`` alone)."""
         out: dict[str, Any] = {"name": self.name}
         if self.description:
             out["description"] = self.description
@@ -142,7 +143,8 @@ class Scene:
             table: dict[str, Any] = {}
             for f in fields(spec):
                 value = getattr(spec, f.name)
-                if value is None:
+                if value is None or (spec is self.target and self.target.model == "rigid_wall"
+                                     and f.name in WALL_UNUSED):
                     continue
                 if isinstance(value, MaterialSpec):
                     value = value.as_dict()
