@@ -171,7 +171,7 @@ def provenance() -> dict[str, Any]:
 
 def run(root: Path, workers: int = 2, fine: Mapping[str, Sequence[float] | None] | None = None,
         smoke: bool = False) -> None:
-    """Run (or pick up) every shot of both series at the production spacing, then the fine
+    """Run (or pick up) every shot of each series at the production spacing, then the fine
     spacing for ``fine[scene]`` (None: every shot; an empty list: none; default every shot),
     on one local Dask cluster of ``workers`` one-thread workers, into ``root/<scene>/``.
     ``smoke``: the :data:`SMOKE` overrides and shots. Appends :func:`provenance` to
@@ -187,9 +187,9 @@ def run(root: Path, workers: int = 2, fine: Mapping[str, Sequence[float] | None]
     sessions = json.loads(record.read_text(encoding="utf-8")) if record.is_file() else []
     record.write_text(json.dumps(sessions + [{**provenance(), "machine": machine_note()}],
                                  indent=2) + "\n", encoding="utf-8")
-    plan = []
-    for pass_ in ("production", "fine"):
-        for name, series in SERIES.items():
+    plan = []                          # series by series: the cheap slabs finish first
+    for name, series in SERIES.items():
+        for pass_ in ("production", "fine"):
             extra, velocities = SMOKE[name] if smoke else ({}, None)
             if velocities is None:
                 velocities = [s["striking_velocity_m_s"] for s in read_shots(series.data)]
