@@ -388,7 +388,8 @@ def plot_hanchak(tables: Mapping[str, Sequence[Mapping[str, Any]]],
     data_fit = fit_rows(rows, "measured")
     if data_fit is not None:
         ax.plot(grid, recht_ipson(grid, data_fit["a"], data_fit["p"], data_fit["v_bl"]), ":",
-                color="0.3", label=f"Recht-Ipson fit to the data, $v_{{bl}}$ = {data_fit['v_bl']:.0f} m/s")
+                color="0.3",
+                label=f"Recht-Ipson fit to the data, $v_{{bl}}$ = {data_fit['v_bl']:.0f} m/s")
     ax.plot([r["velocity"] for r in rows], [r["measured"] for r in rows], "o", color="k",
             ms=7, label="measured (Hanchak et al. 1992)")
     for label, marker, colour, line in STYLES:
@@ -552,8 +553,8 @@ def goals_markdown(g: Mapping[str, Mapping[str, Any]], n_depth: int, n_fast: int
         [f"{x['depth_within']} of {x['depth_n']} run (of {n_depth}); worst "
          f"{_pct(x['depth_worst'])}" for x in g.values()],
         [f"mean absolute depth error < {100 * DEPTH_GOAL:.0f} %"] +
-        [f"{_pct(x['depth_mae']).lstrip('+')} ({verdict(x['depth_mae'] is not None and x['depth_mae'] < DEPTH_GOAL)}); mean {_pct(x['depth_mean'])}"
-         if x["depth_mae"] is not None else "-" for x in g.values()],
+        [f"{100 * x['depth_mae']:.1f} % ({verdict(x['depth_mae'] < DEPTH_GOAL)}); mean "
+         f"{_pct(x['depth_mean'])}" if x["depth_mae"] is not None else "-" for x in g.values()],
         [f"residual within {100 * RESIDUAL_GOAL:.0f} % above {RESIDUAL_ABOVE:.0f} m/s"] +
         [f"{x['residual_within']} of {x['residual_n']} run (of {n_fast}); worst "
          f"{_pct(x['residual_worst'])} ({verdict(x['residual_met'])})" for x in g.values()],
@@ -695,7 +696,7 @@ def findings(h: Mapping[str, Sequence[Mapping[str, Any]]],
         mean = gp["depth_mean"]
         text = ["**The 51 MPa series (Forrestal 1996, HJC constants from fc).**",
                 f"At the production spacing the computed depth is {_pct(mean)} from the measured "
-                f"on average (mean absolute {_pct(gp['depth_mae'])[1:]}; {gp['depth_within']} of "
+                f"on average (mean absolute {100 * gp['depth_mae']:.1f} %; {gp['depth_within']} of "
                 f"{gp['depth_n']} shots run within {100 * DEPTH_GOAL:.0f} %). Forrestal's "
                 f"equation with the same fc (its S from the empirical fc rule) is "
                 f"{_pct(eq)} from the same shots."]
@@ -819,13 +820,18 @@ def readme_table(result: Mapping[str, Any]) -> str:
     the production spacing."""
     g = result["goals"]["production"]
     fit = g["fit"]
-    rows = [["Forrestal 1996 (51 MPa, fc only): depth, 10 shots",
+    mae = "-" if g["depth_mae"] is None else f"{100 * g['depth_mae']:.1f} %"
+    rows = [[f"Forrestal 1996 (51 MPa, fc only): depth, {g['depth_total']} shots",
              f"within {100 * DEPTH_GOAL:.0f} %, MAE < {100 * DEPTH_GOAL:.0f} %",
-             f"MAE {_pct(g['depth_mae'])[1:]}, mean {_pct(g['depth_mean'])}, "
-             f"{g['depth_within']}/{g['depth_n']} within"],
+             f"MAE {mae}, mean {_pct(g['depth_mean'])}, "
+             f"{g['depth_within']}/{g['depth_n']} within"
+             + ("" if g["depth_n"] == g["depth_total"] else
+                f" ({g['depth_total'] - g['depth_n']} not run)")],
             ["Hanchak 1992 (48 MPa slab): residual velocity above 600 m/s",
              f"within {100 * RESIDUAL_GOAL:.0f} %",
-             f"{g['residual_within']}/{g['residual_n']} within, worst {_pct(g['residual_worst'])}"],
+             f"{g['residual_within']}/{g['residual_n']} within, worst {_pct(g['residual_worst'])}"
+             + ("" if g["residual_n"] == g["residual_total"] else
+                f" ({g['residual_total'] - g['residual_n']} not run)")],
             ["Hanchak 1992: ballistic limit", f"{LIMIT_BRACKET[0]:.0f}-{LIMIT_BRACKET[1]:.0f} m/s",
              "-" if fit is None else f"{fit['v_bl']:.0f} m/s"]]
     return markdown_table([("series", "l"), ("goal", "l"), ("computed (production dx)", "l")],
