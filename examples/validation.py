@@ -231,13 +231,36 @@ def computed_residual(summary: Mapping[str, Any]) -> float | None:
     return None
 
 
+def work_depth(case_dir: Path, fraction: float = 0.95) -> float | None:
+    """The nose depth [m] by which the slab had done ``fraction`` of all the work it did on
+    the projectile, ``W(z) = 0.5 m (v_s^2 - v(z)^2)`` along the case's history.csv; None
+    without a history or work. Where it lies against the thickness says how much of the slab
+    behind the nose still resisted (a rear that lets go early is a scab or a plug)."""
+    from examples.common import history
+
+    try:
+        hist = history(case_dir)
+    except (OSError, ValueError, KeyError):
+        return None
+    z, v = np.asarray(hist["nose_depth_m"]), np.asarray(hist["velocity_m_s"])
+    if len(v) < 2:
+        return None
+    work = v[0] ** 2 - v**2                      # proportional to the work, the mass cancels
+    total = work[-1]
+    if not total > 0.0:
+        return None
+    return float(z[int(np.argmax(work >= fraction * total))])
+
+
 def hanchak_table(out_dir: Path, shots: Sequence[Mapping[str, Any]], dx: float
                   ) -> list[dict[str, Any]]:
     """One row per measured shot: ``shot``, ``velocity`` and ``measured`` residual [m/s], and
     for a finished case at ``dx`` [m] ``computed`` [m/s] (:func:`computed_residual`),
     ``error`` (computed / measured - 1; None where the measured residual is 0), ``difference``
     [m/s], the energy the slab took, measured and computed, ``0.5 m (v_s^2 - v_r^2)`` [J],
-    ``status``, ``particles``, ``steps``, ``wall`` [s], the slab's ``thickness`` [m]. Shots
+    ``status``, ``particles``, ``steps``, ``wall`` [s], the slab's ``thickness`` [m], and
+    ``work95``, the nose depth by which 95 % of the slab's work was done [m]
+    (:func:`work_depth`). Shots
     without a finished case have
     ``computed`` None and ``status`` "not run"."""
     from coupling.scene import load_scene
@@ -256,6 +279,7 @@ def hanchak_table(out_dir: Path, shots: Sequence[Mapping[str, Any]], dx: float
             c = computed_residual(s)
             row.update(case=name, computed=c, status=s["status"], particles=int(s["n_particles"]),
                        thickness=float(sc.target.thickness),
+                       work95=work_depth(Path(out_dir) / name),
                        steps=int(s["n_steps"]), wall=float(s["wall_time_s"]),
                        energy_measured=0.5 * mass * (vs**2 - vr**2),
                        energy_computed=None if c is None else 0.5 * mass * (vs**2 - c**2),
@@ -548,15 +572,19 @@ def goals_markdown(g: Mapping[str, Mapping[str, Any]], n_depth: int, n_fast: int
         return (f"{fit['v_bl']:.0f} m/s ({verdict(x['limit_met'])}"
                 + ("" if miss == 0.0 else f", {miss:+.0f} m/s outside") + ")")
 
+    def counted(within: int, n: int, total: int) -> str:
+        return f"{within} of {n} within" + ("" if n == total else f" ({total - n} not run)")
+
     body = [
         [f"depth within {100 * DEPTH_GOAL:.0f} % of each shot"] +
-        [f"{x['depth_within']} of {x['depth_n']} run (of {n_depth}); worst "
-         f"{_pct(x['depth_worst'])}" for x in g.values()],
+        [f"{counted(x['depth_within'], x['depth_n'], n_depth)}; worst "
+         f"{_pct(x['depth_worst'])} ({verdict(x['depth_within'] == n_depth)})"
+         for x in g.values()],
         [f"mean absolute depth error < {100 * DEPTH_GOAL:.0f} %"] +
         [f"{100 * x['depth_mae']:.1f} % ({verdict(x['depth_mae'] < DEPTH_GOAL)}); mean "
          f"{_pct(x['depth_mean'])}" if x["depth_mae"] is not None else "-" for x in g.values()],
         [f"residual within {100 * RESIDUAL_GOAL:.0f} % above {RESIDUAL_ABOVE:.0f} m/s"] +
-        [f"{x['residual_within']} of {x['residual_n']} run (of {n_fast}); worst "
+        [f"{counted(x['residual_within'], x['residual_n'], n_fast)}; worst "
          f"{_pct(x['residual_worst'])} ({verdict(x['residual_met'])})" for x in g.values()],
         [f"ballistic limit in {LIMIT_BRACKET[0]:.0f}-{LIMIT_BRACKET[1]:.0f} m/s"] +
         [limit(x) for x in g.values()],
@@ -645,7 +673,9 @@ def findings(h: Mapping[str, Sequence[Mapping[str, Any]]],
             where = ("below the measured bracket" if fit["v_bl"] < lo else
                      "above the measured bracket" if fit["v_bl"] > hi else
                      "inside the measured bracket")
-            mass = 0.5                       # kg, the scene's projectile (energies below)
+            from coupling.scene import load_scene
+
+            mass = load_scene("hanchak1992").projectile.effective_mass()        # [kg]
             e_bl, e_data = 0.5 * mass * fit["v_bl"] ** 2, 0.5 * mass * data_fit["v_bl"] ** 2
             text.append(
                 f"The computed ballistic limit, {fit['v_bl']:.0f} m/s at the production spacing "
@@ -655,8 +685,29 @@ def findings(h: Mapping[str, Sequence[Mapping[str, Any]]],
                 f"{data_fit['v_bl']:.0f} m/s). The energy a slab can take from a projectile it "
                 f"just stops, 0.5 m v_bl^2, is {e_bl / 1e3:.1f} kJ computed against "
                 f"{e_data / 1e3:.1f} kJ from the measured fit ({_pct(e_bl / e_data - 1, 0)}).")
+        fine_fit = g["fine"]["fit"] if "fine" in g else None
+        if fit is not None and fine_fit is not None:
+            text.append(
+                f"At the fine spacing the limit is {fine_fit['v_bl']:.0f} m/s "
+                f"({fine_fit['v_bl'] - fit['v_bl']:+.0f} m/s)"
+                + (": refining does not close the gap, so it is the model, not the spacing."
+                   if abs(fine_fit["v_bl"] - fit["v_bl"])
+                   < 0.5 * abs(fit["v_bl"] - min(max(fit["v_bl"], LIMIT_BRACKET[0]),
+                                                 LIMIT_BRACKET[1])) else
+                   ": the spacing moves it by a good part of the miss.")
+                if not LIMIT_BRACKET[0] <= fit["v_bl"] <= LIMIT_BRACKET[1] else ".")
         slow = [p for p in pairs if p[0] <= RESIDUAL_ABOVE]
         fast = [p for p in pairs if p[0] > RESIDUAL_ABOVE]
+        w95 = [r for r in hp if r.get("work95") is not None and r["computed"]]
+        if len(w95) >= 2:
+            a, b = w95[0], w95[-1]
+            text.append(
+                f"Where the slab works: at {a['velocity']:.0f} m/s it had done 95 % of its work "
+                f"on the projectile when the nose was {1e3 * a['work95']:.0f} mm into the "
+                f"{1e3 * a['thickness']:.0f} mm slab, at {b['velocity']:.0f} m/s at "
+                f"{1e3 * b['work95']:.0f} mm. In the slow shot the last "
+                f"{1e3 * (a['thickness'] - a['work95']):.0f} mm of the slab gave almost no "
+                "resistance: its rear had let go ahead of the nose (a scab or a plug).")
         parts = []
         for name, group in (("at or below", slow), ("above", fast)):
             if group and all(em > 0 for _, _, em in group):
@@ -676,10 +727,10 @@ def findings(h: Mapping[str, Sequence[Mapping[str, Any]]],
                     f"the hydrostatic tension at T ({hjc_1993().T / 1e6:g} MPa for this set) "
                     "with no tensile "
                     "softening or fracture energy, and the HJC 1993 constants were fitted to "
-                    "penetration (compression) data: the rear face spalls and lets the "
-                    "projectile through with little work. Better there needs a tensile damage "
-                    "law (or the measured scabbing crater to check against), not a retuned "
-                    "constant per shot.")
+                    "penetration (compression) data: a rear face that spalls early lets the "
+                    "projectile through with less work, and most at low velocity. Better there "
+                    "needs a tensile damage law (and the measured scabbing craters to check "
+                    "against), not a retuned constant per shot.")
             elif fast_mean < slow_mean - 0.05:
                 text.append(
                     "The computed slab falls further short the faster the shot: that points at "
