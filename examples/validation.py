@@ -240,9 +240,9 @@ def work_depth(case_dir: Path, fraction: float = 0.95) -> float | None:
 
     try:
         hist = history(case_dir)
+        z, v = np.asarray(hist["nose_depth_m"]), np.asarray(hist["velocity_m_s"])
     except (OSError, ValueError, KeyError):
         return None
-    z, v = np.asarray(hist["nose_depth_m"]), np.asarray(hist["velocity_m_s"])
     if len(v) < 2:
         return None
     work = v[0] ** 2 - v**2                      # proportional to the work, the mass cancels

@@ -294,3 +294,17 @@ def test_update_readme_replaces_only_between_the_markers(tmp_path):
     readme.write_text("no markers\n")
     assert not validation.update_readme(readme, "| c |")
     assert readme.read_text() == "no markers\n"
+
+
+def test_work_depth_from_a_hand_made_history(tmp_path):
+    """The nose depth by which 95 % of v_s^2 - v^2 was lost: a projectile slowed uniformly
+    in v^2 over 0-100 mm and then flying on loses 95 % at 95 mm; no history gives None."""
+    d = tmp_path / "c"
+    d.mkdir()
+    z = np.linspace(0.0, 0.2, 201)
+    v = np.sqrt(600.0**2 - (600.0**2 - 400.0**2) * np.minimum(z / 0.1, 1.0))
+    rows = "\n".join(f"{k * 1e-6},{float(zk)!r},{float(vk)!r}"
+                     for k, (zk, vk) in enumerate(zip(z, v)))
+    (d / "history.csv").write_text("time_s,nose_depth_m,velocity_m_s\n" + rows + "\n")
+    assert validation.work_depth(d) == pytest.approx(0.095, abs=1.5e-3)
+    assert validation.work_depth(tmp_path / "missing") is None
