@@ -173,7 +173,8 @@ def run(root: Path, workers: int = 2, fine: Mapping[str, Sequence[float] | None]
         smoke: bool = False) -> None:
     """Run (or pick up) every shot of each series at the production spacing, then the fine
     spacing for ``fine[scene]`` (None: every shot; an empty list: none; default every shot),
-    on one local Dask cluster of ``workers`` one-thread workers, into ``root/<scene>/``.
+    on one local Dask cluster of ``workers`` one-thread workers, into ``root/<scene>/``, in
+    sweeps of ``workers`` shots from the slowest striking velocity up (the cheapest first).
     ``smoke``: the :data:`SMOKE` overrides and shots. Appends :func:`provenance` to
     ``root/provenance.json``."""
     from distributed import Client
@@ -204,8 +205,12 @@ def run(root: Path, workers: int = 2, fine: Mapping[str, Sequence[float] | None]
     with quiet_distributed() as quiet, start_local_cluster(workers, 1, silence_logs=quiet) \
             as cluster, Client(cluster) as client:
         for name, velocities, dx, extra in plan:
-            sweep(name, velocities, dxs=[dx], out_dir=root / name, scheduler=client,
-                  overrides={**OVERRIDES, **extra, "target.dx": dx})
+            # cheapest first, ``workers`` cases per sweep: a session cut short leaves the
+            # slowest shots (resumable) rather than half of every one
+            ordered = sorted(velocities)
+            for k in range(0, len(ordered), workers):
+                sweep(name, ordered[k:k + workers], dxs=[dx], out_dir=root / name,
+                      scheduler=client, overrides={**OVERRIDES, **extra, "target.dx": dx})
 
 
 # --------------------------------------------------------------------------------------------
