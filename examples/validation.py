@@ -150,8 +150,9 @@ def spacings(scene: str, overrides: Mapping[str, Any] | None = None) -> tuple[fl
 
 
 def provenance() -> dict[str, Any]:
-    """The commit the runs use: ``{"commit", "subject", "dirty", "numerics_commit",
-    "numerics_subject", "time"}`` (``numerics_*``: the newest commit in the history whose
+    """The commit the runs use: ``{"commit", "main", "subject", "dirty", "numerics_commit",
+    "numerics_subject", "time"}`` (``main``: the newest commit of branch main in its history;
+    ``numerics_*``: the newest commit in the history whose
     subject starts with "numerics defaults", or None); git's answers, "unknown" without git."""
     def git(*args: str) -> str:
         try:
@@ -161,7 +162,9 @@ def provenance() -> dict[str, Any]:
             return ""
 
     numerics = git("log", "--format=%h %s", "--grep=^numerics defaults", "-n", "1")
+    base = git("merge-base", "HEAD", "main")
     return {"commit": git("rev-parse", "--short", "HEAD") or "unknown",
+            "main": base[:7] if base else None,
             "subject": git("log", "-1", "--format=%s")[:120],
             "dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
             "numerics_commit": numerics.split(" ", 1)[0] if numerics else None,
@@ -823,10 +826,14 @@ def markdown_report(h, f, g, dxs, sessions, numerics, mass_change, figs, md_dir)
                          if last.get("numerics_commit") else
                          "**no commit whose subject starts with \"numerics defaults\" was in "
                          "that history**: the runs use the numerics defaults main had then")
-        lines += [f"Runs: {len(sessions)} session(s), the last at commit `{last['commit']}` "
-                  f"({last['subject']}){' with local changes' if last['dirty'] else ''}, "
-                  f"{last['time']}, {last['machine']}; {numerics_line}. Numerics of the runs "
-                  f"(from their scene.toml): {numerics}.", ""]
+        each = "; ".join(f"`{x['commit']}`{' (with local changes)' if x['dirty'] else ''} "
+                         f"at {x['time']}, {x['machine']}" for x in sessions)
+        base = [x.get("main") for x in sessions if x.get("main")]
+        merged = f" (main at `{base[-1]}` merged)" if base else ""
+        lines += [f"Runs: {len(sessions)} session(s) of `examples/validation.py`: {each}. The "
+                  f"last at commit `{last['commit']}`{merged} ({last['subject']}); "
+                  f"{numerics_line}. "
+                  f"Numerics of the runs (from their scene.toml): {numerics}.", ""]
     lines += ["## Goals", "", goals_markdown(g, len(f["production"]), n_fast), "",
               "Goals from issue 11: the tests' own scatter in depth (about 10 %), and what "
               "calibrated 3-D codes reach on Hanchak's slabs (5-8 % above 600 m/s; "
