@@ -775,11 +775,22 @@ def findings(h: Mapping[str, Sequence[Mapping[str, Any]]],
                    + ("deeper" if np.mean(change) > 0 else "shallower")
                    + " with refinement" if max(abs(c) for c in change) > 0.02 else
                    ": within 2 %, converged for this purpose") + ".")
-        text.append(
-            "The constants of this concrete are all derived from fc and rho0 (the rules of "
-            "sph/concrete.py, anchored on the HJC 1993 set at 48 MPa), so a depth within the "
-            "tests' scatter says the rules carry from 48 to 51 MPa and 2440 to 2300 kg/m^3; "
-            "a systematic error of one sign would say the strength constants do not.")
+        else:
+            text.append("No shot of this series has run at the fine spacing yet; the depth "
+                        "converges from below (README, Known limits), so a finer spacing "
+                        "would go somewhat deeper than these numbers.")
+        if gp["depth_within"] == gp["depth_n"]:
+            text.append(
+                "Every constant of this concrete is derived from fc and rho0 (the rules of "
+                "sph/concrete.py, anchored on the HJC 1993 set at 48 MPa), and every shot run "
+                "is within the tests' scatter: the rules carry from 48 to 51 MPa and from "
+                "2440 to 2300 kg/m^3 for penetration depth.")
+        else:
+            text.append(
+                "Every constant of this concrete is derived from fc and rho0 (the rules of "
+                "sph/concrete.py, anchored on the HJC 1993 set at 48 MPa): an error of one sign "
+                "over the series would point at the derived strength constants, a scatter of "
+                "both signs at the shots themselves.")
         worst = max(errs, key=lambda r: abs(r["error"]))
         text.append(f"The largest miss is {worst['shot']} at {worst['velocity']:.0f} m/s "
                     f"({_pct(worst['error'])}).")
