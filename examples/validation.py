@@ -431,7 +431,7 @@ def plot_hanchak(tables: Mapping[str, Sequence[Mapping[str, Any]]],
         if not pts:
             continue
         ax.plot([r["velocity"] for r in pts], [r["computed"] for r in pts], marker, color=colour,
-                ms=7, mfc="none", mew=1.8,
+                ms=10, mfc="none", mew=1.6,
                 label=f"computed, {label} dx = {dxs[label] * 1e3:.2f} mm")
         fit = fit_rows(pts)
         if fit is not None:
@@ -472,7 +472,7 @@ def plot_forrestal(tables: Mapping[str, Sequence[Mapping[str, Any]]],
         pts = [r for r in tables.get(label, ()) if r["computed"] is not None]
         if pts:
             ax.plot([r["velocity"] for r in pts], [r["computed"] for r in pts], marker,
-                    color=colour, ms=7, mfc="none", mew=1.8,
+                    color=colour, ms=10, mfc="none", mew=1.6,
                     label=f"computed, {label} dx = {dxs[label] * 1e3:.2f} mm")
     ax.set(xlabel="striking velocity [m/s]", ylabel="penetration depth [m]", ylim=(0.0, None),
            title="Penetration of 51 MPa concrete (HJC constants from fc alone)")
