@@ -587,13 +587,16 @@ def goals_markdown(g: Mapping[str, Mapping[str, Any]], n_depth: int, n_fast: int
         [f"depth within {100 * DEPTH_GOAL:.0f} % of each shot"] +
         [f"{counted(x['depth_within'], x['depth_n'], n_depth)}; worst "
          f"{_pct(x['depth_worst'])} ({verdict(x['depth_within'] == n_depth)})"
-         for x in g.values()],
+         if x["depth_n"] else "not run" for x in g.values()],
         [f"mean absolute depth error < {100 * DEPTH_GOAL:.0f} %"] +
-        [f"{100 * x['depth_mae']:.1f} % ({verdict(x['depth_mae'] < DEPTH_GOAL)}); mean "
-         f"{_pct(x['depth_mean'])}" if x["depth_mae"] is not None else "-" for x in g.values()],
+        [f"{100 * x['depth_mae']:.1f} % ({verdict(x['depth_mae'] < DEPTH_GOAL)}"
+         + ("" if x["depth_n"] == n_depth else f" on the {x['depth_n']} of {n_depth} run")
+         + f"); mean {_pct(x['depth_mean'])}" if x["depth_mae"] is not None else "not run"
+         for x in g.values()],
         [f"residual within {100 * RESIDUAL_GOAL:.0f} % above {RESIDUAL_ABOVE:.0f} m/s"] +
         [f"{counted(x['residual_within'], x['residual_n'], n_fast)}; worst "
-         f"{_pct(x['residual_worst'])} ({verdict(x['residual_met'])})" for x in g.values()],
+         f"{_pct(x['residual_worst'])} ({verdict(x['residual_met'])})"
+         if x["residual_n"] else "not run" for x in g.values()],
         [f"ballistic limit in {LIMIT_BRACKET[0]:.0f}-{LIMIT_BRACKET[1]:.0f} m/s"] +
         [limit(x) for x in g.values()],
     ]
@@ -880,12 +883,20 @@ def markdown_report(h, f, g, dxs, sessions, numerics, mass_change, figs, md_dir)
             n, wall = _wall(tables[label])
             pend = len(tables[label]) - n
             cost.append([series, label, f"{n}", f"{pend}", f"{wall:.0f}", f"{wall / 3600:.2f}"])
+    pending = []
+    for series, tables in (("hanchak1992", h), ("forrestal1996_concrete", f)):
+        for label in ("production", "fine"):
+            names = [f"{r['velocity']:.0f}" for r in tables[label] if r["computed"] is None]
+            if names:
+                pending.append(f"{series} {label}: {', '.join(names)} m/s")
     lines += [markdown_table([("series", "l"), ("spacing", "l"), ("cases run", "r"),
                               ("not run", "r"), ("sum of wall times [s]", "r"), ("[h]", "r")],
                              cost), "",
               "Wall times are per case, one numba thread each, the Dask workers side by side on "
               "a shared 2-core machine. Cases \"not run\" are left for a later session: the "
-              "same command runs them (finished cases are skipped).", ""]
+              "same command runs them (finished cases are skipped, interrupted ones resume "
+              "from their checkpoints)."
+              + ("" if not pending else " Not run yet: " + "; ".join(pending) + "."), ""]
     return "\n".join(lines)
 
 
