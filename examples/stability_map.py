@@ -12,10 +12,12 @@ Question
 Command
     ``.venv/bin/python examples/stability_map.py [STUDY ...] [--smoke]``
 
-    STUDY is any of ``map`` (the default), ``cfl``, ``low``, ``high``, ``spacing``,
-    ``perforation`` or ``all``. Each study prints a Markdown table and its wall time, and saves
-    its rows as JSON in ``runs/extremes/<study>.json``; ``map`` also draws
-    ``docs/figures/stability_map.png`` and ``perforation`` renders the exit crater to
+    STUDY is any of ``map`` (the default), ``map_elastic``, ``whole``, ``cfl``, ``low``,
+    ``high``, ``spacing``, ``perforation`` or ``all``. Each study prints a Markdown table and its
+    wall time, and saves its rows as JSON in ``runs/extremes/<study>.json``; ``map`` also draws
+    ``docs/figures/stability_map.png`` (``map_elastic``: ``stability_map_elastic.png``),
+    ``whole`` runs whole shots (or 300 us windows at 2000-3000 m/s, :data:`WHOLE_DEEP`) at the
+    map's corners, and ``perforation`` renders the exit crater to
     ``docs/figures/stability_perforation.png``. Runs are sequential, one numba thread, no
     frames (except ``perforation``). ``--smoke``: two 10 us cases at 4 mm, a few seconds, in a
     temporary directory (nothing under docs/ is touched).
@@ -63,6 +65,20 @@ MAP_WINDOW = {"numerics.end_time": 6e-5, "target.thickness": 0.3, "target.radius
 MAP_VELOCITIES = (100.0, 670.0, 1126.0, 2000.0, 3000.0)
 MAP_DX = (0.004, 0.003, 0.002)
 MAP_CFL = (0.2, 0.3, 0.4, 0.5, 0.6, 0.8)
+#: the elastic map: the projectile's default 1 mm mesh (as the high-velocity tests use)
+MAP_ELASTIC = {"projectile.model": "elastic", "projectile.mesh_size": 0.001}
+
+#: whole shots at the map's corners: auto-sized target and auto end time up to 1126 m/s ...
+#: (in the order they run: the fast ones, where the new wall and switch are most at risk, first)
+WHOLE_VELOCITIES = (3000.0, 2000.0, 670.0, 100.0, 1126.0)
+WHOLE_CFL = (0.3, 0.8)
+#: ... and at 2000-3000 m/s (whole shots of 1.5-2 m do not fit the machine) a fixed uniform-core
+#: target 1.2 m deep, 0.2 m in radius (15 d, the auto radius), graded outside the core, for the
+#: first 300 us (3000 m/s x 300 us = 0.9 m)
+WHOLE_DEEP = {"target.thickness": 1.2, "target.radius": 0.2, "target.core_depth": 1.2,
+              "numerics.end_time": 3e-4}
+#: the extra spacing: 3 mm at these velocities
+WHOLE_3MM_VELOCITIES = (1126.0, 3000.0)
 
 #: the largest ``numerics.cfl`` a scene accepts (coupling/sections.py) [-]
 CFL_GUARD = 0.8
@@ -147,6 +163,7 @@ def run_case(values: Mapping[str, Any], scene: str = "forrestal", at_time: float
     row = {
         "velocity_m_s": float(sc.impact.velocity), "dx_m": float(sc.target.dx),
         "cfl": float(sc.numerics.cfl), "model": sc.projectile.model,
+        "wall": sc.numerics.wall, "thickness_m": float(sc.target.thickness),
         "end_time_s": float(sc.numerics.end_time),
         "status": summary["status"], "message": summary["message"],
         "depth_m": summary["penetration_depth_m"], "reference_depth_m": summary["reference_depth_m"],
@@ -233,10 +250,16 @@ def fitted_strength_scale(sc, velocity: float, depth: float) -> float:
 # --------------------------------------------------------------------------------------------
 
 def _run_all(cases: Iterable[dict[str, Any]], label: str, **kw) -> list[dict[str, Any]]:
+    """Run the cases one by one, printing a line per case and appending each row to
+    ``runs/extremes/<label>.jsonl`` as it completes (a long study interrupted keeps its rows)."""
     rows = []
+    log = RUNS / f"{label}.jsonl"
     for values in cases:
         row = run_case(values, **kw)
         rows.append(row)
+        if log.parent.is_dir():
+            with open(log, "a") as fh:
+                fh.write(json.dumps(row) + "\n")
         print(f"  [{label}] v={row['velocity_m_s']:g} dx={row['dx_m'] * 1e3:g}mm "
               f"cfl={row['cfl']:g} {row['model']}: {row['status']} ({row['class']}) "
               f"depth={row['depth_m'] * 1e3:.1f}mm E_err={row['energy_error']:.3g} "
@@ -244,11 +267,43 @@ def _run_all(cases: Iterable[dict[str, Any]], label: str, **kw) -> list[dict[str
     return rows
 
 
-def study_map(velocities=MAP_VELOCITIES, dxs=MAP_DX, cfls=MAP_CFL, window=MAP_WINDOW):
+def study_map(velocities=MAP_VELOCITIES, dxs=MAP_DX, cfls=MAP_CFL, window=MAP_WINDOW,
+              label: str = "map"):
     """The stability map: every (velocity, dx, cfl) for the fixed window :data:`MAP_WINDOW`."""
     cases = [{**window, "impact.velocity": v, "target.dx": dx, "numerics.cfl": c}
              for v in velocities for dx in dxs for c in cfls]
-    return _run_all(cases, "map")
+    return _run_all(cases, label)
+
+
+def study_map_elastic(velocities=MAP_VELOCITIES, dxs=MAP_DX, cfls=MAP_CFL, window=MAP_WINDOW):
+    """The stability map with the elastic projectile (1 mm mesh, :data:`MAP_ELASTIC`)."""
+    return study_map(velocities, dxs, cfls, {**window, **MAP_ELASTIC}, label="map_elastic")
+
+
+def whole_cases(velocities=WHOLE_VELOCITIES, cfls=WHOLE_CFL, models=("rigid", "elastic"),
+                dx3_velocities=WHOLE_3MM_VELOCITIES) -> list[dict[str, Any]]:
+    """The whole-shot cases, most telling first (a study cut short keeps those): at 2 mm every
+    velocity (in the order of ``velocities``), rigid at each CFL and elastic at the first, then
+    3 mm at ``dx3_velocities`` the same way, then elastic at the other CFLs (an elastic
+    projectile's step is its own FE limit, which the CFL does not set: the 60 us elastic map
+    takes the same steps at every CFL). :data:`WHOLE_DEEP` from 2000 m/s up."""
+    order = list(velocities)
+    first, rest = [], []
+    for dx, vs in ((0.002, order), (0.003, [v for v in order if v in dx3_velocities])):
+        for v in vs:
+            for model in models:
+                for k, c in enumerate(cfls):
+                    case = {"impact.velocity": v, "target.dx": dx, "numerics.cfl": c,
+                            "projectile.model": model}
+                    if v >= 2000.0:
+                        case.update(WHOLE_DEEP)
+                    (first if model == "rigid" or k == 0 else rest).append(case)
+    return first + rest
+
+
+def study_whole(cases: Sequence[Mapping[str, Any]] | None = None):
+    """Whole shots (300 us at 2000-3000 m/s) at the map's corners (:func:`whole_cases`)."""
+    return _run_all(whole_cases() if cases is None else cases, "whole")
 
 
 def study_cfl(cfls=CFL_VALUES, extra: Mapping[str, Any] | None = None):
@@ -351,7 +406,7 @@ def map_table(rows: Sequence[Mapping[str, Any]]) -> str:
                                     for v, dx in keys))
 
 
-def plot_map(rows: Sequence[Mapping[str, Any]], png: Path) -> Path:
+def plot_map(rows: Sequence[Mapping[str, Any]], png: Path, title: str = "rigid") -> Path:
     """One panel per velocity: CFL (x) against dx (y); the marker says the class, the number
     under it the energy error in %."""
     import matplotlib
@@ -382,13 +437,21 @@ def plot_map(rows: Sequence[Mapping[str, Any]], png: Path) -> Path:
                for cls, (mk, col) in style.items()]
     fig.legend(handles=handles, loc="outside lower center", ncol=len(style), fontsize=8,
                frameon=False)
-    fig.suptitle("stability map, 60 µs windows (number: energy error, %)", fontsize=9)
+    fig.suptitle(f"stability map, {title} projectile, 60 µs windows (number: energy error, %)",
+                 fontsize=9)
     from examples.common import save_figure
 
     return save_figure(fig, png, dpi=110)
 
 
-STUDIES = ("map", "cfl", "low", "high", "spacing", "perforation")
+def _map_figure(name: str, rows: Sequence[Mapping[str, Any]]) -> Path:
+    """docs/figures/stability_map.png (``map``) or stability_map_elastic.png (``map_elastic``)."""
+    elastic = name == "map_elastic"
+    png = FIGURES / ("stability_map_elastic.png" if elastic else "stability_map.png")
+    return plot_map(rows, png, title="elastic" if elastic else "rigid")
+
+
+STUDIES = ("map", "map_elastic", "whole", "cfl", "low", "high", "spacing", "perforation")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -396,6 +459,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("studies", nargs="*", metavar="STUDY",
                     help=f"any of {', '.join(STUDIES)} or all (default: map)")
     ap.add_argument("--smoke", action="store_true", help="two 10 us cases, a few seconds")
+    ap.add_argument("--replot", action="store_true",
+                    help="redraw the map figures from runs/extremes/<study>.json, run nothing")
     args = ap.parse_args(argv)
     bad = [s for s in args.studies if s not in STUDIES + ("all",)]
     if bad:
@@ -414,9 +479,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     studies = args.studies or ["map"]
     studies = STUDIES if "all" in studies else studies
+    if args.replot:
+        for name in (s for s in studies if s in ("map", "map_elastic")):
+            rows = json.loads((RUNS / f"{name}.json").read_text())
+            print("figure:", _map_figure(name, rows))
+        return 0
     RUNS.mkdir(parents=True, exist_ok=True)
     for name in studies:
         t0 = time.perf_counter()
+        (RUNS / f"{name}.jsonl").unlink(missing_ok=True)
         rows = globals()[f"study_{name}"]()
         wall = time.perf_counter() - t0
         (RUNS / f"{name}.json").write_text(json.dumps(rows, indent=1))
@@ -428,13 +499,17 @@ def main(argv: Sequence[str] | None = None) -> int:
             extra = (("residual_velocity_m_s", "v_res [m/s]", "{:.0f}"),
                      ("estimate_forrestal_m_s", "Forrestal est.", "{:.0f}"),
                      ("estimate_fitted_m_s", "fitted est.", "{:.0f}"))
+        elif name == "whole":
+            extra = (("thickness_m", "target [m]", "{:.2f}"), ("wall", "wall", "{}"),
+                     ("time_s", "t_end [ms]", "{:.3f}", 1e3),
+                     ("dt_min_s", "dt_min [ns]", "{:.1f}", 1e9))
         elif name in ("low", "cfl"):
             extra = (("reference_depth_m", "Forrestal [mm]", "{:.1f}", 1e3),)
         print(f"\n### {name}\n\n{markdown(rows, extra)}\n\n"
               f"{name}: {wall:.0f} s wall ({machine_note()})\n", flush=True)
-        if name == "map":
+        if name in ("map", "map_elastic"):
             print(map_table(rows) + "\n")
-            print("figure:", plot_map(rows, FIGURES / "stability_map.png"))
+            print("figure:", _map_figure(name, rows))
     return 0
 
 
