@@ -42,6 +42,15 @@ STATUSES = ("stopped", "rebounded", "perforated", "end_time", "unstable", "inter
 #: a time step below this fraction of the first step is a collapse (status ``unstable``)
 DT_COLLAPSE = 1e-3
 
+#: with a deformable body the step may grow by at most this factor from one step to the next.
+#: The body's central-difference update (fem.kernels.leapfrog_step: v += dt a, u += dt v) is
+#: symplectic only at a constant step; where the SPH limit dips below the FE limit from step to
+#: step (particles at 2000-3000 m/s beside the nose), the jittering step pumped the light
+#: nose-tip nodes (5e-7 kg on the axis) to 10^5-10^6 m/s within 8 us and the run went unstable or
+#: let particles in (docs/stability.md, the elastic map). Falls stay immediate; a rigid body has
+#: no such mode and is not limited.
+DT_GROWTH = 1.02
+
 #: the projectile has left the slab (status ``perforated``) once its tail is this many projectile
 #: diameters past the rear face ``z = thickness`` ...
 EXIT_MARGIN = 1.0
@@ -242,9 +251,13 @@ class Simulation:
 
     # -- the step -------------------------------------------------------------------------------
     def stable_dt(self) -> float:
-        """The step both sides take: the smallest of the SPH, FE and contact limits [s]."""
-        return float(min(self.target.stable_dt(), self.body.stable_dt(),
-                         self.contact.stable_dt(self.body.surface(), self.dx_min)))
+        """The step both sides take: the smallest of the SPH, FE and contact limits [s], and,
+        with a deformable body, at most :data:`DT_GROWTH` times the last step."""
+        dt = min(self.target.stable_dt(), self.body.stable_dt(),
+                 self.contact.stable_dt(self.body.surface(), self.dx_min))
+        if self.body.model != "rigid" and self.dt_last > 0.0:
+            dt = min(dt, DT_GROWTH * self.dt_last)
+        return float(dt)
 
     def step(self) -> None:
         """One coupled step (order: neighbours and SPH rates, contact, both sides advance)."""

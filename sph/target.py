@@ -282,7 +282,7 @@ class Target:
                         f"{st.x[i, 1]:.6g}) m, density {st.rho[i]:.6g} kg/m^3")
             else:
                 what = f"target: wall particle {i}"
-            raise UnstableError(f"{what} has smoothing length {2.0 * self._hh[i]!r} m at "
+            raise UnstableError(f"{what} has smoothing length {float(2.0 * self._hh[i])!r} m at "
                                 f"t = {self.t:.6g} s")
         if self.n_wall:
             self._x_all[:self.state.x.shape[0]] = self.state.x

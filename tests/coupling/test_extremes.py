@@ -174,6 +174,60 @@ def test_high_velocity_3000_elastic_energy_fast():
     _check_high(row)
 
 
+#: the elastic map's first blow-up (docs/stability.md): 2000 m/s, 3 mm (wall particles), CFL 0.2,
+#: elastic with the default 1 mm mesh, the map's target; before the step's growth limit
+#: (coupling.simulation.DT_GROWTH) it went unstable at 8.7 us (energy error 11, the nose-tip node
+#: at 10^5-10^6 m/s), with it: stable, energy error 3.6e-4 over 60 us
+ELASTIC_JITTER = {"numerics.end_time": 1.5e-5, "target.thickness": 0.3, "target.radius": 0.08,
+                  "target.grading": 1, "impact.velocity": 2000.0, "target.dx": 0.003,
+                  "numerics.cfl": 0.2, "projectile.model": "elastic",
+                  "projectile.mesh_size": 0.001}
+
+
+def test_high_velocity_elastic_wall_small_cfl_fast():
+    """2000 m/s, elastic, wall particles, CFL 0.2, 15 us: stable, 0 inside, energy < 1 %."""
+    row = run_case(ELASTIC_JITTER)
+    _check_high(row)
+    assert row["energy_error"] < 0.01
+
+
+def test_high_velocity_elastic_wall_small_cfl_without_growth_limit_fails(monkeypatch):
+    """The same case with the growth limit off goes unstable or blows its energy: the limit is
+    what makes it pass (the test above is not a pass by luck)."""
+    from coupling import simulation
+
+    monkeypatch.setattr(simulation, "DT_GROWTH", math.inf)
+    row = run_case(ELASTIC_JITTER)
+    assert row["class"] in ("unstable", "inside", "energy"), row
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="known limit (docs/stability.md, the elastic map): an "
+                   "elastic projectile at 3000 m/s with wall particles (2 mm) at CFL >= 0.4 lets "
+                   "one particle centre into the nose tip for a step (measured 1, energy 0.59 %); "
+                   "clean at CFL 0.2-0.3 and at 3-4 mm")
+def test_high_velocity_3000_elastic_wall_cfl_04_no_particle_inside():
+    row = run_case({**ELASTIC_JITTER, "numerics.end_time": 6e-5, "impact.velocity": 3000.0,
+                    "target.dx": 0.002, "numerics.cfl": 0.4})
+    _check_high(row)
+
+
+def test_step_growth_limited_for_a_deformable_body_only():
+    """``Simulation.stable_dt``: at most DT_GROWTH x the last step with an elastic body, no such
+    cap with a rigid one."""
+    from coupling.simulation import DT_GROWTH, Simulation
+
+    for model in ("elastic", "rigid"):
+        sim = Simulation(scene_for({**SMALL, "target.dx": 0.004, "projectile.model": model}))
+        free = sim.stable_dt()
+        sim.dt_last = 0.5 * free
+        capped = sim.stable_dt()
+        if model == "rigid":
+            assert capped == free
+        else:
+            assert capped == pytest.approx(min(free, 0.5 * DT_GROWTH * free))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("velocity, model, mesh_size", [
     (2000.0, "rigid", 0.002), (2000.0, "elastic", 0.001), (3000.0, "rigid", 0.002),
