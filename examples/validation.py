@@ -779,9 +779,11 @@ def findings(h: Mapping[str, Sequence[Mapping[str, Any]]],
                    + " with refinement" if max(abs(c) for c in change) > 0.02 else
                    ": within 2 %, converged for this purpose") + ".")
         else:
-            text.append("No shot of this series has run at the fine spacing yet; the depth "
-                        "converges from below (README, Known limits), so a finer spacing "
-                        "would go somewhat deeper than these numbers.")
+            text.append("No shot of this series has run at the fine spacing yet. On the grout "
+                        "at the same particles per diameter (2 mm) the 670 m/s depth is "
+                        "within 1 % of the 1 mm depth, the 1126 m/s depth moves +3.6 % to "
+                        "1.5 mm (docs/results.md, the numerics issue), so the spacing error "
+                        "of these numbers is likely a few per cent.")
         if gp["depth_within"] == gp["depth_n"]:
             text.append(
                 "Every constant of this concrete is derived from fc and rho0 (the rules of "
