@@ -44,7 +44,7 @@ DT_COLLAPSE = 1e-3
 
 #: the projectile is at rest (status ``stopped``) once its velocity is below this fraction of
 #: the striking velocity: a projectile at rest in the target can creep on at a few tenths of a
-#: percent of v0 (measured: 0.1-0.2 m/s for minutes of simulated ms at 60 m/s, 3 mm, with the
+#: percent of v0 (measured: 0.1-0.2 m/s over 3 ms of simulated time at 60 m/s, 3 mm, with the
 #: wall particles), and the depth it would still gain from 0.5 % of v0 is of order 2.5e-5 of
 #: the whole path (v^2 / 2a against v0^2 / 2a) [-]
 REST_FRACTION = 0.005
