@@ -17,6 +17,8 @@ from coupling.simulation import run_scene
 from coupling.sizing import production_dx
 from sph.concrete import hjc_from_fc
 
+from .projectiles import assert_solid_crh3_rod
+
 pytestmark = pytest.mark.filterwarnings("ignore:target.dx")
 
 #: the rods and targets of Forrestal et al. (1996), Table 6 and its text [m, kg, Pa, kg/m^3]
@@ -32,10 +34,7 @@ QUIET = {"output.frames": 0, "output.render": False, "numerics.threads": 1}
 def test_scene_is_the_paper_shot():
     sc = load_scene("forrestal1996_concrete")
     p, t = sc.projectile, sc.target
-    assert (p.diameter, p.crh, p.nose, p.mass, p.model) == (DIAMETER, 3.0, "tangent", MASS, "rigid")
-    assert p.bore_diameter == 0.0 and p.bore_depth == 0.0                   # solid
-    assert p.nose_length() == pytest.approx(NOSE, abs=1e-4)                 # 50.5 mm as printed
-    assert p.length - p.nose_length() == pytest.approx(SHANK, abs=1e-4)
+    assert_solid_crh3_rod(p, DIAMETER, MASS, NOSE, SHANK, tol=1e-4)   # as printed
     assert t.material.kind == "hjc" and t.material.is_derived()             # from fc alone
     assert t.material_params() == hjc_from_fc(FC, RHO)
     assert t.radius == pytest.approx(CYLINDER / 2.0, abs=1e-3)

@@ -18,6 +18,8 @@ from coupling.simulation import EXIT_MARGIN, EXIT_QUIET, Simulation, simulate
 from coupling.sizing import DEFAULT_DX_DIAMETER, production_dx
 from sph import materials
 
+from .projectiles import assert_solid_crh3_rod
+
 pytestmark = pytest.mark.filterwarnings("ignore:target.dx")
 
 #: the slab and the projectile of Hanchak et al. (1992), Table 2 and its text [m, kg]
@@ -33,10 +35,7 @@ QUIET = {"output.frames": 0, "output.render": False, "numerics.threads": 1}
 def test_scene_is_the_paper_shot():
     sc = load_scene("hanchak1992")
     p, t = sc.projectile, sc.target
-    assert (p.diameter, p.crh, p.nose, p.mass, p.model) == (DIAMETER, 3.0, "tangent", MASS, "rigid")
-    assert p.bore_diameter == 0.0 and p.bore_depth == 0.0                   # solid
-    assert p.nose_length() == pytest.approx(NOSE, abs=5e-5)                 # 42.1 mm as printed
-    assert p.length - p.nose_length() == pytest.approx(SHANK, abs=5e-5)
+    assert_solid_crh3_rod(p, DIAMETER, MASS, NOSE, SHANK, tol=5e-5)   # as printed
     assert t.material_params() == materials.hjc_1993()
     assert t.material_params().fc == 48e6
     assert (t.thickness, t.rear, t.outer) == (THICKNESS, "free", "free")
