@@ -89,7 +89,7 @@ def _check_low(row, lo, hi):
 
 
 #: regression pin: depth / Forrestal's small-velocity limit at 100 m/s, 4 mm, measured
-#: 2.6666 (18 Dec 2026, the numerics defaults of the numerics issue: Cullen & Dehnen, h from
+#: 2.6666 (17 Dec 2026, the numerics defaults of the numerics issue: Cullen & Dehnen, h from
 #: the density, penalty contact at 4 mm; ``run_case({"impact.velocity": 100.0,
 #: "target.dx": 0.004})``; 2.0096 with the earlier defaults)
 LOW_100_RATIO_PIN = 2.6666
@@ -269,7 +269,7 @@ def _check_spacing(rows):
 
 
 #: regression pin: velocity loss [m/s] at 20 us of the 670 m/s shot at 4, 3, 2 mm, measured
-#: 6.90, 5.90, 5.79 (18 Dec 2026, the numerics issue's defaults: penalty contact at 4 mm, wall
+#: 6.90, 5.90, 5.79 (17 Dec 2026, the numerics issue's defaults: penalty contact at 4 mm, wall
 #: particles at 3 and 2 mm; ``_spacing_rows((0.004, 0.003, 0.002), 2e-5, 2e-5)``; 12.92,
 #: 11.42, 8.67 with the earlier defaults)
 SPACING_LOSS_PIN = (6.90, 5.90, 5.79)
@@ -342,7 +342,7 @@ def _check_perforation(row, sc, semi_depth):
 
 
 #: regression pin: this code's semi-infinite depth of the 670 m/s shot at 4 mm, CFL 0.3 [m],
-#: measured 0.4333 (18 Dec 2026, the numerics issue's defaults, penalty contact at 4 mm;
+#: measured 0.4333 (17 Dec 2026, the numerics issue's defaults, penalty contact at 4 mm;
 #: ``simulate(load_scene("forrestal").with_dx(0.004))``; test_perforation_full recomputes
 #: it); 0.2599 with the earlier defaults
 SEMI_INFINITE_4MM_PIN = 0.4333
