@@ -223,8 +223,9 @@ class NumericsSpec:
     shock threshold alpha_kappa [-]), ``"morris_monaghan"`` (the same idea, Morris & Monaghan
     1997), ``"balsara"`` (Balsara's factor on the viscosity) or ``"none"`` (eqs. 8-9 exactly as
     printed); end_time [s] or ``"auto"``; contact_stiffness [-] (penalty factor kappa =
-    (omega dt)^2 of the contact oscillator, coupling/contact.py); contact_thickness [-] (a
-    particle's contact radius as a fraction of its spacing); friction [-] (Coulomb);
+    (omega dt)^2 of the contact oscillator, coupling/contact.py); contact_damping [-] (its
+    fraction of critical damping zeta; the energy it takes is booked as contact energy);
+    contact_thickness [-] (a particle's contact radius as a fraction of its spacing); friction [-] (Coulomb);
     friction_v_reg [m/s] or ``"auto"`` (the slip speed below which the Coulomb friction is
     regularised, ``F_t = -friction F_n v_t / sqrt(v_t^2 + v_reg^2)``; auto:
     :mod:`coupling.sizing`); wall ``"auto"`` (default: ``"particles"`` where the projectile's
@@ -251,6 +252,7 @@ class NumericsSpec:
     alpha_kappa: float = _key(1.0, lo=0.0, hi=10.0, lo_open=True)
     end_time: float | str = _key(AUTO, dim="time", lo=0.0, hi=10.0, lo_open=True, auto=True)
     contact_stiffness: float = _key(0.2, lo=0.0, hi=1.0, lo_open=True)
+    contact_damping: float = _key(0.5, lo=0.0, hi=1.0)
     contact_thickness: float = _key(0.25, lo=0.0, hi=1.0, lo_open=True)
     wall: str = _key(AUTO, kind="choice", choices=(AUTO, "penalty", "particles"))
     wall_viscosity: float = _key(0.0, lo=0.0, hi=1.0)

@@ -130,7 +130,8 @@ class Simulation:
             wall = (*self.wall.kinematics(self.body.surface()), self.wall.area, self.wall.dx)
         self.target = self._build_target(scene, wall=wall)
         n = scene.numerics
-        self.contact = Contact(ContactParams(kappa=n.contact_stiffness, friction=n.friction,
+        self.contact = Contact(ContactParams(kappa=n.contact_stiffness, zeta=n.contact_damping,
+                                             friction=n.friction,
                                              thickness=n.contact_thickness,
                                              v_reg=n.friction_v_reg))
         if scene.target.model == "rigid_wall":      # the wall is its own contact

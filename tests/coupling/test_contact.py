@@ -113,3 +113,42 @@ def test_high_speed_no_penetration_and_momentum(mesh, model, speed):
     assert worst < 1e-12
     assert inside_end == 0
     assert max_inside == 0
+
+
+def _restitution_schwager_poschel(zeta):
+    """Coefficient of restitution of the linear spring-dashpot contact whose force may not pull
+    (F = max(0, k g - c v)), Schwager & Poeschel (2007, Phys. Rev. E 75:051304), for
+    zeta < 1/sqrt(2): e = exp(-(beta/omega) (pi - atan2(2 beta omega, omega^2 - beta^2))),
+    beta = zeta omega_0, omega = sqrt(omega_0^2 - beta^2) (omega_0 drops out)."""
+    b = zeta
+    w = np.sqrt(1.0 - b * b)
+    return float(np.exp(-(b / w) * (np.pi - np.arctan2(2.0 * b * w, w * w - b * b))))
+
+
+@pytest.mark.parametrize("zeta", [0.0, 0.1, 0.5])
+def test_contact_damping_sets_the_restitution_of_one_bounce(mesh, zeta):
+    """``numerics.contact_damping`` is the contact oscillator's zeta: one particle bouncing off
+    the shank of a resting rigid body leaves with the restitution of the linear spring-dashpot
+    that cannot pull (elastic for zeta = 0, no energy booked). kappa = 0.01 puts about 30 steps
+    in the contact, so leapfrog's error is O((omega dt)^2) = 1e-2; the band is 2 %."""
+    body = make_body("rigid", mesh, mass=1e6)       # a wall: the reduced mass is the particle's
+    body.place(z_tip=0.0, velocity=0.0)
+    s = body.surface()
+    dx, dt, v_in = 1e-3, 1e-8, 5.0
+    x = np.array([[0.00645 + 0.5 * dx + 0.5 * v_in * dt, -0.05]])
+    rho = np.array([2440.0])
+    m = rho * 2 * np.pi * x[:, 0] * dx * dx
+    v = np.array([[-v_in, 0.0]])
+    c = Contact(ContactParams(kappa=0.01, zeta=zeta, thickness=0.5))
+    work = 0.0
+    for _ in range(400):
+        res = c.forces(x, v, m, rho, s, dt=dt, rigid_mass=body.total_mass)
+        v_old = v.copy()
+        v = v + dt * res.f_particles / m[:, None]
+        work += 0.5 * dt * float(np.sum(res.f_particles * (v_old + v)))
+        x = x + dt * v
+    assert v[0, 0] > 0.0 and abs(v[0, 1]) < 1e-9 * v_in
+    assert v[0, 0] / v_in == pytest.approx(_restitution_schwager_poschel(zeta), rel=0.02)
+    # the energy the contact took is the kinetic energy the particle lost
+    lost = 0.5 * m[0] * (v_in ** 2 - v[0, 0] ** 2)
+    assert -work == pytest.approx(lost, rel=1e-6, abs=1e-9 * 0.5 * m[0] * v_in ** 2)
