@@ -24,8 +24,8 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 from coupling.scene import load_scene  # noqa: E402
-from examples import (common, convergence, knobs, nose_force, paper_sweep,  # noqa: E402
-                      rigid_vs_elastic, target_size, taylor_4340, validation)
+from examples import (common, contact_split, convergence, knobs, nose_force,  # noqa: E402
+                      paper_sweep, rigid_vs_elastic, target_size, taylor_4340, validation)
 
 
 def _fake_case(root: Path, name: str, scene, **summary) -> Path:
@@ -333,3 +333,21 @@ def test_work_depth_from_a_hand_made_history(tmp_path):
     (d / "history.csv").write_text("time_s,nose_depth_m,velocity_m_s\n" + rows + "\n")
     assert validation.work_depth(d) == pytest.approx(0.095, abs=1.5e-3)
     assert validation.work_depth(tmp_path / "missing") is None
+
+
+def test_contact_split_impulses_add_up_to_the_momentum_loss():
+    """examples/contact_split.py on a 3 mm, 30 us shot: the binned penalty and wall impulses
+    together are the rigid projectile's axial momentum loss (to round-off of the sums), both
+    act on the nose first, and the zones follow the nose geometry."""
+    scene = (load_scene("forrestal").with_dx(0.003)
+             .with_values({**contact_split.OVERRIDES, "numerics.end_time": 3e-5}))
+    res = contact_split.run(scene)
+    pen, wall = res["penalty"], res["wall"]
+    assert res["status"] == "end_time"
+    assert pen.sum() + wall.sum() == pytest.approx(res["momentum_loss"], rel=1e-9)
+    assert pen[:4].sum() > 0.0 and wall[:4].sum() > 0.0
+    l_n = contact_split.nose_length(scene)
+    assert l_n == pytest.approx(21.4e-3, rel=1e-2)   # CRH 3, d = 12.9 mm
+    x = np.array([[0.0, 0.0], [0.005, -0.3 * l_n], [0.00645, -0.05], [0.004, -0.0889]])
+    assert contact_split.zones(x, 0.0, l_n, 0.0889).tolist() == [0, 1, 4, 5]
+    assert "penalty" in contact_split.markdown(res, 0.06)

@@ -1,0 +1,143 @@
+"""Who stops the projectile: the axial impulse of the penalty backstop and of the wall particles.
+
+Question
+    With ``numerics.wall = "particles"`` two things push on the projectile: the wall particles
+    the SPH equations see (sph/wall.py) and the penalty contact behind them (coupling/contact.py,
+    the "backstop"). Which of them carries the load, where along the nose, and at which depth?
+    The backstop's share is the part of the answer set by its two numbers,
+    ``numerics.contact_thickness`` and ``numerics.contact_damping``.
+
+    After every step the ring-total axial force on each surface node, from the penalty contact
+    (``Simulation.last_contact.f_nodes``) and from the wall particles
+    (``BodyWall.nodal_forces(Target.wall_forces())``), is multiplied by dt and summed into bins:
+    the node's distance behind the nose tip in quarters of the nose length (then the shank and
+    the rear face) times the nose depth in bins of ``--bin`` (default 60 mm).
+
+Command
+    ``.venv/bin/python examples/contact_split.py [--velocity 670] [--dx 0.003] [--set key=value ...]``
+    (one run in this process, no files; about 2.5 min at 3 mm on one loaded core; ``--smoke``:
+    3 mm, 30 us).
+
+Output
+    Two Markdown tables on stdout (penalty, wall: impulse [N s] per zone and depth bin) and the
+    totals with the penalty's share.
+
+Units: SI (impulse in N s, depth in m).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from examples.common import machine_note, markdown_table  # noqa: E402
+
+ZONES = ("nose 0-1/4", "nose 1/4-1/2", "nose 1/2-3/4", "nose 3/4-1", "shank", "rear face")
+OVERRIDES = {"output.frames": 0, "output.render": False, "numerics.threads": 1,
+             "output.checkpoint_every": 0.0}
+
+
+def nose_length(scene) -> float:
+    """Length of the tangent-ogive nose [m]: sqrt(s^2 - (s - a)^2), s = CRH d, a = d / 2."""
+    a = 0.5 * scene.projectile.diameter
+    s = scene.projectile.crh * scene.projectile.diameter
+    return math.sqrt(s * s - (s - a) ** 2)
+
+
+def zones(x: np.ndarray, z_tip: float, l_nose: float, length: float) -> np.ndarray:
+    """Zone index (n,) of surface nodes x (n, 2) [m] (:data:`ZONES`): quarters of the nose
+    length behind the tip, the shank, the rear face (z grows into the target)."""
+    back = z_tip - x[:, 1]
+    out = np.full(len(x), 4)
+    nose = back < l_nose
+    out[nose] = np.clip(np.floor(back[nose] / (0.25 * l_nose)).astype(int), 0, 3)
+    out[back > length - 1e-6] = 5
+    return out
+
+
+def run(scene, depth_bin: float = 0.06, n_bins: int = 6) -> dict[str, Any]:
+    """Run ``scene`` (which must use wall particles) and bin the axial impulses (module
+    docstring). Returns ``{"penalty": (6, n_bins), "wall": (6, n_bins)}`` arrays [N s] (the
+    impulse on the projectile against its motion, positive), the summary, the final status,
+    the wall time [s] and the projectile's axial momentum loss [N s] (the two impulses' sum)."""
+    from coupling.simulation import Simulation
+
+    sim = Simulation(scene)
+    if sim.wall is None:
+        raise SystemExit("this scene has no wall particles (numerics.wall resolved to "
+                         "'penalty'): use a finer target.dx or numerics.wall = 'particles'")
+    l_nose = nose_length(scene)
+    length = float(scene.projectile.length)
+    out = {"penalty": np.zeros((len(ZONES), n_bins)), "wall": np.zeros((len(ZONES), n_bins))}
+    t0 = time.perf_counter()
+    p0 = float(sim.body.axial_momentum())
+    status = None
+    while status is None:
+        dt = sim.stable_dt()
+        sim.step()
+        surface = sim.body.surface()
+        z_tip = float(surface.x[:, 1].max())
+        col = min(n_bins - 1, int(max(z_tip, 0.0) / depth_bin))
+        zone = zones(surface.x, z_tip, l_nose, length)
+        f_wall = sim.wall.nodal_forces(sim.target.wall_forces(), len(surface.x))
+        for key, f in (("penalty", sim.last_contact.f_nodes), ("wall", f_wall)):
+            out[key][:, col] -= dt * np.bincount(zone, weights=f[:, 1], minlength=len(ZONES))
+        status, _ = sim.check()
+    return {**out, "summary": sim.summary(), "status": status, "wall_s": time.perf_counter() - t0,
+            "momentum_loss": p0 - float(sim.body.axial_momentum())}
+
+
+def markdown(res: dict[str, Any], depth_bin: float) -> str:
+    """The two tables and the totals (module docstring)."""
+    n_bins = res["penalty"].shape[1]
+    heads = [(f"{k * depth_bin * 1e3:.0f}-{(k + 1) * depth_bin * 1e3:.0f} mm", "r")
+             for k in range(n_bins - 1)] + [(f">= {(n_bins - 1) * depth_bin * 1e3:.0f} mm", "r")]
+    parts = []
+    for key in ("penalty", "wall"):
+        rows = [[ZONES[z]] + [f"{v:.3f}" for v in res[key][z]] for z in range(len(ZONES))]
+        parts.append(f"{key} [N s], by zone (rows) and nose depth (columns)\n\n"
+                     + markdown_table([("zone", "l"), *heads], rows))
+    pen, wall = float(res["penalty"].sum()), float(res["wall"].sum())
+    s = res["summary"]
+    parts.append(f"total: penalty {pen:.2f} N s, wall particles {wall:.2f} N s "
+                 f"(penalty {100 * pen / (pen + wall):.0f} %); depth "
+                 f"{s['penetration_depth_m']:.4f} m, status {res['status']}, {s['n_steps']} steps, "
+                 f"{res['wall_s']:.0f} s")
+    return "\n\n".join(parts)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    import argparse
+
+    from coupling.cli import parse_set
+    from coupling.scene import load_scene
+
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--velocity", type=float, default=670.0)
+    p.add_argument("--dx", type=float, default=0.003)
+    p.add_argument("--bin", type=float, default=0.06, help="depth bin [m]")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--smoke", action="store_true", help="3 mm, 30 us (seconds)")
+    args = p.parse_args(argv)
+    values = {**OVERRIDES, **dict(parse_set(s) for s in args.set)}
+    if args.smoke:
+        values["numerics.end_time"] = 3e-5
+    scene = load_scene("forrestal").with_velocity(args.velocity).with_dx(args.dx)
+    scene = scene.with_values(values)
+    note = machine_note()
+    res = run(scene, depth_bin=args.bin)
+    print(markdown(res, args.bin))
+    print(f"{note} at the start, {machine_note()} at the end")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
