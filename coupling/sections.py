@@ -225,7 +225,8 @@ class NumericsSpec:
     printed); end_time [s] or ``"auto"``; contact_stiffness [-] (penalty factor kappa =
     (omega dt)^2 of the contact oscillator, coupling/contact.py); contact_damping [-] (its
     fraction of critical damping zeta; the energy it takes is booked as contact energy);
-    contact_thickness [-] (a particle's contact radius as a fraction of its spacing); friction [-] (Coulomb);
+    contact_thickness [-] (a particle's contact radius as a fraction of its spacing);
+    friction [-] (Coulomb);
     friction_v_reg [m/s] or ``"auto"`` (the slip speed below which the Coulomb friction is
     regularised, ``F_t = -friction F_n v_t / sqrt(v_t^2 + v_reg^2)``; auto:
     :mod:`coupling.sizing`); wall ``"auto"`` (default: ``"particles"`` where the projectile's
