@@ -14,9 +14,9 @@ Question
     the rear face) times the nose depth in bins of ``--bin`` (default 60 mm).
 
 Command
-    ``.venv/bin/python examples/contact_split.py [--velocity 670] [--dx 0.003] [--set key=value ...]``
-    (one run in this process, no files; about 2.5 min at 3 mm on one loaded core; ``--smoke``:
-    3 mm, 30 us).
+    ``.venv/bin/python examples/contact_split.py [--velocity 670] [--dx 0.003]
+    [--set key=value ...]`` (one run in this process, no files; about 2.5 min at 3 mm and 4 min
+    at 2 mm on one loaded core; ``--smoke``: 3 mm, 30 us).
 
 Output
     Two Markdown tables on stdout (penalty, wall: impulse [N s] per zone and depth bin) and the
