@@ -399,14 +399,40 @@ class Simulation:
                 yield Frame(self.n_steps, self.t, self.status, self.message, self)
 
     # -- results --------------------------------------------------------------------------------
+    def fine_depth(self) -> float | None:
+        """Depth [m] to which the target has its finest particles: ``core_depth`` of a graded
+        target, its thickness if uniform; None for a rigid-wall target."""
+        t = self.scene.target
+        if t.model == "rigid_wall":
+            return None
+        return float(t.core_depth) if int(t.grading) > 1 else float(t.thickness)
+
+    def past_fine_core(self) -> str:
+        """A warning [text] when the nose went deeper than the finest particles of a target
+        that it did not perforate ('' otherwise): the depth was then made in coarser particles
+        and near the rear face, sized from Forrestal's depth P (coupling/sizing.py), so it is
+        not this target's answer."""
+        fine = self.fine_depth()
+        depth = max(self.max_depth, self.nose()[0])
+        if fine is None or self.status == "perforated" or depth <= fine:
+            return ""
+        t = self.scene.target
+        return (f"the nose reached {depth / mm:.0f} mm, past the fine core ({fine / mm:.0f} mm; "
+                f"the target is {t.thickness / mm:.0f} mm thick, sized from Forrestal's "
+                f"{self.scene.reference_depth() / mm:.0f} mm): this depth is not the target's "
+                "answer; give target.thickness and target.core_depth larger")
+
     def summary(self) -> dict[str, Any]:
         """The run's summary (the fields of summary.json)."""
         depth, vel = self.nose()
         rec = self.record()
         s = self.scene
+        fine = self.fine_depth()
         return {
             "status": self.status,
             "message": self.message,
+            "fine_core_fraction": (max(self.max_depth, depth) / fine if fine else None),
+            "warning": self.past_fine_core() or None,
             "impact_velocity_m_s": self.v0,
             "penetration_depth_m": max(self.max_depth, depth),
             "final_velocity_m_s": vel,
@@ -607,6 +633,8 @@ def run_scene(scene, out_dir: str | Path, resume: bool = False, progress: bool =
             bar.close()
     summary = sim.summary()
     writer.write_summary(summary)
+    if summary["warning"]:
+        log.warning("%s", summary["warning"])
     if not interrupted and sim.status != "unstable":
         writer.save_checkpoint(sim.get_state(), time=sim.t)
     do_render = out.render if render is None else render
@@ -638,5 +666,8 @@ def simulate(scene, out_dir: str | Path | None = None, progress: bool = False) -
     for frame in sim.frames(every=every):
         rows.append(frame.record)
     history = {k: np.array([r[k] for r in rows]) for k in rows[0]}
-    return Result(sim.summary(), history, None)
+    summary = sim.summary()
+    if summary["warning"]:
+        log.warning("%s", summary["warning"])
+    return Result(summary, history, None)
 

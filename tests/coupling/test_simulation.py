@@ -37,6 +37,7 @@ def test_momentum_and_contact_at_1126(model):
     assert s["momentum_error"] < 1e-3
     assert s["particles_inside_projectile"] == 0
     assert s["energy_error"] < 0.05
+    assert s["warning"] is None and 0.0 < s["fine_core_fraction"] < 1.0
 
 
 def test_same_contact_code_serves_both_bodies():
@@ -57,6 +58,7 @@ def test_stop_criteria_perforation_and_rest():
     s = simulate(sc).summary
     assert s["status"] == "perforated"
     assert 0.0 < s["residual_velocity_m_s"] < 1126.0
+    assert s["warning"] is None                      # a slab is meant to be perforated
     # a slow shot comes to rest
     s = simulate(_scene(60.0, end_time=4e-3)).summary
     assert s["status"] in ("stopped", "rebounded")
@@ -115,3 +117,15 @@ def test_unstable_run_stops_says_where_and_keeps_its_files(tmp_path, monkeypatch
     hist = np.genfromtxt(tmp_path / "bad" / "history.csv", delimiter=",", names=True)
     assert hist["step"][-1] == 25
     assert (tmp_path / "bad" / "frames" / "particles.pvd").is_file()
+
+
+def test_a_nose_past_the_fine_core_is_flagged(caplog):
+    """A graded target whose fine core (10 mm) the nose passes: the summary says so (warning,
+    fine_core_fraction > 1) and the run logs it; the depth there is not the target's answer."""
+    sc = _scene(1126.0, end_time=3e-5, **{"target.grading": 2, "target.core_depth": 0.01})
+    with caplog.at_level("WARNING", logger="coupling.simulation"):
+        s = simulate(sc).summary
+    assert s["penetration_depth_m"] > 0.02
+    assert s["fine_core_fraction"] == pytest.approx(s["penetration_depth_m"] / 0.01)
+    assert "past the fine core (10 mm" in s["warning"]
+    assert "target.core_depth" in caplog.text
