@@ -22,6 +22,16 @@ Particles outside the body or closer than 0.7 delta to another part of the surfa
 concave corners) are dropped; those that fall across the axis (near a pointed tip) are kept as
 their mirror images (r -> -r, u -> -u, n_r -> -n_r), which the axis mirror of the pair loops
 turns back into themselves.
+
+A mirror image does not lie under the segment it was made from: it sits beside the nose flank,
+a few millimetres behind the tip. It is bound to the surface point closest to where it sits,
+in that segment's frame (``x_i = c_i + u_i tau - w_i n``, its normal fixed in the same frame),
+so that its force goes to the nodes beside it. Bound to its own tip segment, the flank's push
+on it (forward: the flank particles are behind it) went to the nose-tip nodes, whose ring mass
+vanishes on the axis: a deformable body's tip was pulled forward into a spike (measured with
+the elastoplastic body at 670 m/s, 3 mm: tip 4.8 mm ahead of its place relative to the centre
+of mass after 60 us; 0.1 mm with this binding). A rigid body moves every particle as before
+(the positions, normals and velocities agree to round-off; the force sums are unchanged).
 """
 
 from __future__ import annotations
@@ -64,6 +74,18 @@ def _distance_to_surface(p: np.ndarray, xa: np.ndarray, xb: np.ndarray) -> np.nd
     t = np.clip(np.einsum("pmi,mi->pm", rel, e) / ll, 0.0, 1.0)
     d = rel - t[:, :, None] * e[None, :, :]
     return np.sqrt(np.min(np.einsum("pmi,pmi->pm", d, d), axis=1))
+
+
+def _closest_points(p: np.ndarray, xa: np.ndarray, xb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Segment index (P,) and position on it t in [0, 1] (P,) of the point of the segments
+    xa-xb (M, 2) closest to each point p (P, 2) [m]."""
+    e = xb - xa
+    ll = np.maximum(np.einsum("ij,ij->i", e, e), 1e-300)
+    rel = p[:, None, :] - xa[None, :, :]
+    t = np.clip(np.einsum("pmi,mi->pm", rel, e) / ll, 0.0, 1.0)
+    d = rel - t[:, :, None] * e[None, :, :]
+    k = np.argmin(np.einsum("pmi,pmi->pm", d, d), axis=1)
+    return k, t[np.arange(len(p)), k]
 
 
 class BodyWall:
@@ -129,6 +151,25 @@ class BodyWall:
         self.depth = np.ascontiguousarray(depth[keep])
         self.area = np.ascontiguousarray(area[keep])
         self.dx = np.full(len(self.seg), dx)
+        # the binding in the segment's frame: x = c + u tau - w n, normal = nt tau + nn n
+        # (u = 0, w = depth, nt = 0, nn = 1 under the own segment)
+        n_keep = len(self.seg)
+        self.u, self.w = np.zeros(n_keep), self.depth.copy()
+        self.nt, self.nn = np.zeros(n_keep), np.ones(n_keep)
+        f = np.flatnonzero(self.flip)
+        if f.size:                 # mirror images: bound to the surface point closest to them
+            pf = p[keep][f]
+            nf = nrm[self.seg[f]] * np.array([-1.0, 1.0])          # their (mirrored) normals
+            k, tk = _closest_points(pf, x[segs[:, 0]], x[segs[:, 1]])
+            xa, xb = x[segs[k, 0]], x[segs[k, 1]]
+            tau = (xb - xa) / np.hypot(*(xb - xa).T)[:, None]
+            n = nrm[k]
+            rel = pf - ((1.0 - tk)[:, None] * xa + tk[:, None] * xb)
+            self.seg[f], self.t[f] = k, tk
+            self.u[f] = np.einsum("ij,ij->i", rel, tau)
+            self.w[f] = -np.einsum("ij,ij->i", rel, n)
+            self.nt[f] = np.einsum("ij,ij->i", nf, tau)
+            self.nn[f] = np.einsum("ij,ij->i", nf, n)
         self.a = segs[self.seg, 0]
         self.b = segs[self.seg, 1]
         self._segments = segs
@@ -141,16 +182,14 @@ class BodyWall:
         the wall particles on the body's current ``surface``."""
         x = surface.x
         v = surface.v
-        nrm = segment_normals(x, self._segments)[self.seg]
+        n = segment_normals(x, self._segments)[self.seg]
+        tau = np.column_stack((-n[:, 1], n[:, 0]))      # the segment's unit direction a -> b
         w0 = (1.0 - self.t)[:, None]
         w1 = self.t[:, None]
         c = w0 * x[self.a] + w1 * x[self.b]
-        pos = c - self.depth[:, None] * nrm
+        pos = c + self.u[:, None] * tau - self.w[:, None] * n
+        nrm = self.nt[:, None] * tau + self.nn[:, None] * n
         vel = w0 * v[self.a] + w1 * v[self.b]
-        f = self.flip
-        pos[f, 0] *= -1.0
-        vel[f, 0] *= -1.0
-        nrm[f, 0] *= -1.0
         return pos, vel, nrm
 
     def nodal_forces(self, f: np.ndarray, n_nodes: int) -> np.ndarray:

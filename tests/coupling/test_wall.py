@@ -50,6 +50,29 @@ def test_wall_particles_lie_inside_at_their_depths(surface):
     np.testing.assert_allclose(v, np.tile([0.0, 670.0], (len(w), 1)), rtol=1e-12)
 
 
+def test_mirror_images_are_bound_to_the_surface_beside_them(surface):
+    """A wall point that fell across the axis (kept as its mirror image) is bound to the surface
+    point closest to where it sits, so its force goes to the nodes beside it, not to its own
+    segment at the tip (which pulled a deformable nose tip forward); the binding moves
+    it with the surface (a translation moves it and keeps its normal)."""
+    from coupling.wall import _distance_to_surface
+
+    dx = 3e-3                         # the third layer (7.5 mm) crosses the axis along the shank
+    w = BodyWall(surface, dx)
+    x, _, n = w.kinematics(surface)
+    f = w.flip
+    assert np.count_nonzero(f) > 0
+    xa, xb = surface.x[w.a], surface.x[w.b]
+    c = (1.0 - w.t)[:, None] * xa + w.t[:, None] * xb
+    segs = surface.segments
+    d_min = _distance_to_surface(x[f], surface.x[segs[:, 0]], surface.x[segs[:, 1]])
+    np.testing.assert_allclose(np.hypot(*(x[f] - c[f]).T), d_min, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(np.hypot(n[:, 0], n[:, 1]), 1.0, rtol=1e-12)
+    x2, _, n2 = w.kinematics(surface._replace(x=surface.x + np.array([0.0, 0.01])))
+    np.testing.assert_allclose(x2 - x, np.tile([0.0, 0.01], (len(w), 1)), atol=1e-15)
+    np.testing.assert_allclose(n2, n, atol=1e-15)
+
+
 def test_first_layer_area_is_the_shank_strip(surface):
     """Along the straight shank the first layer's area per unit length is dx (a strip one
     spacing deep); the areas are dx times the spacing along the layer."""
