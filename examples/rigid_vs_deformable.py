@@ -13,6 +13,11 @@ Question
     depth against the rigid one, :func:`threshold`, computed from the runs)? The issue's check:
     at 1126 m/s the elastoplastic body must end ``stopped`` within 3 % of the rigid depth.
 
+    The same three bodies are also pushed into Forrestal's cavity-expansion stress alone
+    (:func:`forrestal_load_run`: no particles, the smooth load whose integral is Forrestal's
+    tunnel force), which separates what the body does under a smooth nose load from what the
+    discrete particle contact does to it; the 5 % threshold is computed for both.
+
     Every case uses the same 3 mm projectile mesh (``projectile.mesh_size = 0.003``, the
     particle spacing; the rigid body uses only its surface), so the comparison isolates the
     body model; 3 mm particles (``target.dx``, wall particles in the projectile with the
@@ -31,7 +36,8 @@ Command
     is ``penetrate run`` without frames: checkpoints, so an interrupted case resumes) and one
     numba thread per case; ``sweep.csv`` holds every case at the end. Finished cases are
     skipped. The deformed noses are read from each case's final ``checkpoint.npz`` (the body's
-    nodes and plastic strain).
+    nodes and plastic strain). Then the Forrestal-load runs, in this process (FE only, seconds
+    each), into ``RUNS/rvd_dx<mm>/forrestal_load.json``.
 
 Cost measured: see docs/results.md ("Rigid against deformable").
 
@@ -40,7 +46,8 @@ Output files
     deformable body's depth against the rigid one), ``rigid_vs_deformable_nose.png`` (blunting
     and peak plastic strain against velocity), ``rigid_vs_deformable_noses.png`` (the deformed
     elastoplastic noses of the fastest shots, coloured by plastic strain, on the undeformed
-    outline); the table (Markdown) and the 5 % statement on stdout.
+    outline); the tables (Markdown: the SPH runs, the Forrestal-load runs), the 5 % statements
+    and the 1126 m/s check on stdout.
 
 Units: SI inside (m, m/s, s, kg); the table prints mm, g and s.
 """
@@ -108,22 +115,41 @@ def table(out_dir: Path) -> list[dict[str, Any]]:
     """One row per finished case, ordered by velocity and model: depth [m], Forrestal's depth
     [m], depth against the rigid case of the same velocity (``vs_rigid``, nan without one or
     when either did not end in :data:`FINAL`), residual velocity [m/s] (perforated only), peak
-    plastic strain [-], blunting [m], eroded mass [kg] (nan for bodies that have none), steps,
-    wall time [s], status and the case name."""
+    plastic strain [-], blunting [m], eroded mass [kg] (nan for bodies that have none), the
+    nose factor N* of the final surface (:func:`nose_factor`, from the final checkpoint; nan
+    without one), steps, wall time [s], status and the case name."""
     done = case_summaries(out_dir)
     rows = []
     for name, s in done.items():
         rows.append({
             "case": name, "velocity": float(s["impact_velocity_m_s"]), "dx": float(s["dx_m"]),
             "model": s["projectile_model"], "status": s["status"],
-            "depth": float(s["penetration_depth_m"]), "reference": _number(s.get("reference_depth_m")),
+            "depth": float(s["penetration_depth_m"]),
+            "reference": _number(s.get("reference_depth_m")),
             "residual": _number(s.get("residual_velocity_m_s")),
             "plastic_strain": _number(s.get("projectile_max_plastic_strain")),
             "blunting": _number(s.get("projectile_blunting_m")),
             "eroded_mass": _number(s.get("projectile_eroded_mass_kg")),
             "steps": int(s["n_steps"]), "wall": float(s["wall_time_s"]),
             "message": s.get("message", ""),
+            "nose_factor": _final_nose_factor(Path(out_dir) / name),
         })
+    return _against_rigid(rows)
+
+
+def _final_nose_factor(case_dir: Path) -> float:
+    """:func:`nose_factor` of the case's body at its final checkpoint (nan without one)."""
+    from coupling.scene import load_scene
+
+    body = final_body(case_dir)
+    if body is None:
+        return float("nan")
+    return nose_factor(body.surface(), load_scene(case_dir / "scene.toml").projectile.diameter)
+
+
+def _against_rigid(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Set each row's ``vs_rigid`` (depth against the rigid row of the same velocity - 1, nan
+    without one or when either did not end in :data:`FINAL`); rows sorted by velocity, model."""
     rigid = {r["velocity"]: r for r in rows if r["model"] == "rigid"}
     for r in rows:
         base = rigid.get(r["velocity"])
@@ -205,16 +231,150 @@ def markdown(rows: Sequence[dict[str, Any]]) -> str:
     """The per-case table as Markdown (mm, %, g, s)."""
     columns = [("v0 [m/s]", "r"), ("model", "l"), ("status", "l"), ("depth [mm]", "r"),
                ("vs rigid", "r"), ("vs Forrestal", "r"), ("residual [m/s]", "r"),
-               ("peak eps_p", "r"), ("blunting [mm]", "r"), ("eroded [g]", "r"),
-               ("steps", "r"), ("wall [s]", "r")]
+               ("peak eps_p", "r"), ("blunting [mm]", "r"), ("nose N*", "r"),
+               ("eroded [g]", "r"), ("steps", "r"), ("wall [s]", "r")]
     return markdown_table(columns, ([
         f"{r['velocity']:.0f}", r["model"], r["status"], f"{r['depth'] * 1e3:.1f}",
         "" if r["model"] == "rigid" else _cell(r["vs_rigid"], "+.1f", 100) + (
             " %" if math.isfinite(r["vs_rigid"]) else ""),
         _cell(r["depth"] / r["reference"] - 1.0, "+.1f", 100) + " %",
         _cell(r["residual"], ".0f"), _cell(r["plastic_strain"], ".2f"),
-        _cell(r["blunting"], ".2f", 1e3), _cell(r["eroded_mass"], ".2f", 1e3),
-        str(r["steps"]), f"{r['wall']:.0f}"] for r in rows))
+        _cell(r["blunting"], ".2f", 1e3), _cell(r.get("nose_factor", float("nan")), ".3f"),
+        _cell(r["eroded_mass"], ".2f", 1e3), str(r["steps"]), f"{r['wall']:.0f}"]
+        for r in rows))
+
+
+# --------------------------------------------------------------------------------------------
+# the same bodies under Forrestal's smooth nose load (no particles)
+# --------------------------------------------------------------------------------------------
+
+#: The step of the Forrestal-load runs [s] (the body's own stable step when smaller), the same
+#: for every body model.
+LOAD_DT = 1e-7
+LOAD_FILE = "forrestal_load.json"
+
+
+def forrestal_load_forces(surf, sfc: float, rho: float) -> np.ndarray:
+    """Ring-total forces (n_surface, 2) [N] of Forrestal's normal stress
+    ``sigma_n = sfc + rho v_n^2`` (``sfc = S fc`` [Pa], ``rho`` [kg/m^3]) on the segments of the
+    body's surface ``surf`` (``fem.Surface``) that lie inside the target (midpoint ``z > 0``) and
+    move into it (``v_n > 0`` [m/s], the mean velocity of the end nodes along the outward
+    normal): ``sigma_n 2 pi r L`` along ``-n``, half to each end node."""
+    a, b = surf.segments[:, 0], surf.segments[:, 1]
+    n = surf.normals
+    vn = np.einsum("ij,ij->i", 0.5 * (surf.v[a] + surf.v[b]), n)
+    inside = surf.x[a, 1] + surf.x[b, 1] > 0.0
+    ring = np.pi * (surf.x[a, 0] + surf.x[b, 0]) * np.hypot(*(surf.x[b] - surf.x[a]).T)
+    sigma = np.where(inside & (vn > 0.0), sfc + rho * vn**2, 0.0)
+    half = -0.5 * (sigma * ring)[:, None] * n
+    f = np.zeros_like(surf.x)
+    np.add.at(f, a, half)
+    np.add.at(f, b, half)
+    return f
+
+
+def nose_factor(surf, diameter: float) -> float:
+    """Forrestal's nose factor N* [-] of a body's current surface ``surf`` (``fem.Surface``):
+    the axial force of the stress ``v_n^2`` on the whole surface moving at unit speed along +z,
+    over ``pi d^2 / 4`` (``diameter`` d [m], the undeformed shank's). A sharp CRH 3 ogive gives
+    ``(8 psi - 1) / (24 psi^2)`` = 0.106; a blunted nose more (a flat face 1), so it is the
+    deformed nose's resistance the tunnel term of the depth feels."""
+    moved = surf._replace(x=surf.x + np.array([0.0, 1e3]),
+                          v=np.tile([0.0, 1.0], (len(surf.x), 1)))
+    return float(-forrestal_load_forces(moved, 0.0, 1.0)[:, 1].sum() / (np.pi * diameter**2 / 4))
+
+
+def forrestal_load_run(scene, model: str, t_end: float | None = None) -> dict[str, Any]:
+    """The scene's projectile as body ``model`` pushed into a target that is Forrestal's
+    cavity-expansion stress alone (no particles, no contact noise): on every surface segment
+    inside the target (``z > 0``) that moves into it (``v_n = v . n > 0``) the normal stress
+
+        sigma_n = S fc + rho v_n^2        (S = 82.6 fc_MPa^-0.544, coupling.reference)
+
+    acts along ``-n`` (:func:`forrestal_load_forces`), the tunnel stress whose integral over a
+    rigid ogive is Forrestal's ``(pi d^2 / 4)(S fc + N* rho V^2)``; nothing acts elsewhere (no
+    friction, no adhesion). The body's own central-difference step,
+    at most :data:`LOAD_DT`, until its centre of mass is below
+    ``coupling.simulation.REST_FRACTION`` of the striking velocity (``stopped``), an element
+    inverts (``unstable``) or ``t_end`` [s] (default the scene's end time; ``end_time``).
+
+    Returns the row (SI): velocity, model, status, depth (the largest nose-tip z [m]), time [s],
+    plastic_strain and blunting [m] (nan for bodies without), nose_factor (of the final
+    surface, :func:`nose_factor`), steps, wall [s].
+    """
+    from coupling.reference import forrestal_s
+    from coupling.simulation import REST_FRACTION, Simulation
+
+    s = scene.with_projectile_model(model)
+    s = s if s.is_resolved() else s.resolved()
+    body = Simulation._build_body(s)
+    rho, fc, _ = s.target.density_and_strength()
+    sfc = forrestal_s(fc) * fc
+    v0 = float(s.impact.velocity)
+    t_end = float(s.numerics.end_time if t_end is None else t_end)
+    t, depth, status, steps = 0.0, body.nose_tip()[0][1], "end_time", 0
+    t0 = time.perf_counter()
+    while t < t_end:
+        f = forrestal_load_forces(body.surface(), sfc, rho)
+        dt = min(body.stable_dt(), LOAD_DT)
+        if not dt > 0.0:
+            status = "unstable"
+            break
+        body.advance(f, dt)
+        t += dt
+        steps += 1
+        depth = max(depth, float(body.nose_tip()[0][1]))
+        if body.centre_of_mass()[1][1] <= REST_FRACTION * v0:
+            status = "stopped"
+            break
+    diag = body.diagnostics() if hasattr(body, "diagnostics") else {}
+    return {"velocity": v0, "model": model, "status": status, "depth": depth, "time": t,
+            "plastic_strain": float(diag.get("max_plastic_strain", float("nan"))),
+            "blunting": float(diag.get("blunting_m", float("nan"))),
+            "nose_factor": nose_factor(body.surface(), s.projectile.diameter), "steps": steps,
+            "wall": time.perf_counter() - t0}
+
+
+def forrestal_load(out_dir: Path, dx: float, velocities: Sequence[float] = VELOCITIES,
+                   models: Sequence[str] = MODELS, t_end: float | None = None,
+                   overrides: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """:func:`forrestal_load_run` of every velocity x model with the sweep's scene (the same
+    mesh and material, target sized as the sweep's), in this process; writes the rows to
+    ``out_dir/forrestal_load.json`` and returns them (with ``vs_rigid``)."""
+    import json
+
+    from coupling.scene import load_scene
+
+    base = load_scene("forrestal").with_values({**OVERRIDES, **(overrides or {})}).with_dx(dx)
+    rows = [forrestal_load_run(base.with_velocity(v), m, t_end) for v in sorted(velocities)
+            for m in models]
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    (Path(out_dir) / LOAD_FILE).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+    return _against_rigid(rows)
+
+
+def read_forrestal_load(out_dir: Path) -> list[dict[str, Any]]:
+    """The rows :func:`forrestal_load` wrote in ``out_dir`` ([] when there are none)."""
+    import json
+
+    path = Path(out_dir) / LOAD_FILE
+    if not path.is_file():
+        return []
+    return _against_rigid(json.loads(path.read_text(encoding="utf-8")))
+
+
+def load_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """The Forrestal-load table as Markdown (mm, %, us, s)."""
+    columns = [("v0 [m/s]", "r"), ("model", "l"), ("status", "l"), ("depth [mm]", "r"),
+               ("vs rigid", "r"), ("peak eps_p", "r"), ("blunting [mm]", "r"),
+               ("nose N*", "r"), ("time [us]", "r"), ("steps", "r"), ("wall [s]", "r")]
+    return markdown_table(columns, ([
+        f"{r['velocity']:.0f}", r["model"], r["status"], f"{r['depth'] * 1e3:.1f}",
+        "" if r["model"] == "rigid" else _cell(r["vs_rigid"], "+.1f", 100) + (
+            " %" if math.isfinite(r["vs_rigid"]) else ""),
+        _cell(r["plastic_strain"], ".3f"), _cell(r["blunting"], ".2f", 1e3),
+        _cell(r.get("nose_factor", float("nan")), ".3f"), f"{r['time'] * 1e6:.0f}",
+        str(r["steps"]), f"{r['wall']:.1f}"] for r in rows))
 
 
 # --------------------------------------------------------------------------------------------
@@ -228,10 +388,12 @@ def _pyplot():
     return plt
 
 
-def plot_depth(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path) -> Path:
+def plot_depth(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path,
+               load_rows: Sequence[dict[str, Any]] = ()) -> Path:
     """Depth against striking velocity per model (open markers: the run did not end in
     :data:`FINAL`) with Forrestal's depth, and each deformable body's depth against the rigid
-    one [%] with the +-5 % band."""
+    one [%] with the +-5 % band; dotted: the same bodies under Forrestal's load
+    (:func:`forrestal_load`, ``load_rows``)."""
     from coupling.scene import load_scene
 
     plt = _pyplot()
@@ -256,6 +418,15 @@ def plot_depth(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path) -> Path
                      if math.isfinite(r["vs_rigid"])]
             if pairs:
                 axes[1].plot(*zip(*pairs), ls, marker=marker, color=colour, label=model)
+        loaded = [r for r in load_rows if r["model"] == model]
+        if loaded:
+            axes[0].plot([r["velocity"] for r in loaded], [r["depth"] * 1e3 for r in loaded],
+                         ":", color=colour, lw=1.2, label=f"{model}, Forrestal's load")
+            pairs = [(r["velocity"], 100 * r["vs_rigid"]) for r in loaded
+                     if model in DEFORMABLE and math.isfinite(r["vs_rigid"])]
+            if pairs:
+                axes[1].plot(*zip(*pairs), ":", marker=marker, mfc="none", color=colour,
+                             label=f"{model}, Forrestal's load (no SPH)")
     axes[1].axhspan(-100 * LIMIT, 100 * LIMIT, color="0.9", label=f"+-{100 * LIMIT:g} %")
     axes[1].axhline(0.0, color="k", lw=0.8)
     axes[0].set(xlabel="striking velocity [m/s]", ylabel="depth [mm]",
@@ -271,25 +442,42 @@ def plot_depth(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path) -> Path
     return save_figure(fig, png, dpi=110)
 
 
-def plot_nose(rows: Sequence[dict[str, Any]], png: Path) -> Path:
-    """Blunting [mm] and peak equivalent plastic strain against velocity (elastoplastic)."""
+def plot_nose(rows: Sequence[dict[str, Any]], png: Path,
+              load_rows: Sequence[dict[str, Any]] = ()) -> Path:
+    """Blunting [mm] and peak equivalent plastic strain against velocity (elastoplastic; dotted:
+    under Forrestal's load, ``load_rows``)."""
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), layout="constrained")
     mine = [r for r in rows if r["model"] == "elastoplastic"]
+    loaded = [r for r in load_rows if r["model"] == "elastoplastic"]
     colour, marker, ls = STYLE["elastoplastic"]
-    for ax, key, scale, label in ((axes[0], "blunting", 1e3, "blunting [mm]"),
-                                  (axes[1], "plastic_strain", 1.0, "peak equivalent plastic strain")):
+    panels = ((axes[0], "blunting", 1e3, "blunting [mm]"),
+              (axes[1], "plastic_strain", 1.0, "peak equivalent plastic strain"),
+              (axes[2], "nose_factor", 1.0, "nose factor N* of the final nose"))
+    for ax, key, scale, label in panels:
         if mine:
             ax.plot([r["velocity"] for r in mine], [r[key] * scale for r in mine], ls,
                     color=colour, lw=1)
             for r in mine:
                 ax.plot(r["velocity"], r[key] * scale, marker, color=colour,
                         mfc=colour if r["status"] in FINAL else "none")
+        if loaded and key in loaded[0]:
+            ax.plot([r["velocity"] for r in loaded], [r[key] * scale for r in loaded], ":",
+                    marker=marker, mfc="none", color=colour, label="Forrestal's load (no SPH)")
+            ax.plot([], [], ls, marker=marker, color=colour, label="SPH target")
+            ax.legend(fontsize=8)
         ax.set(xlabel="striking velocity [m/s]", ylabel=label)
         ax.grid(alpha=0.3)
     axes[0].axhline(0.0, color="k", lw=0.8)
     axes[0].set_title("nose tip against the centre of mass (> 0: pushed back)", fontsize=9)
     axes[1].set_title("largest over the quadrature points, end of the run", fontsize=9)
+    rigid = [r["nose_factor"] for r in rows if r["model"] == "rigid"
+             and math.isfinite(r.get("nose_factor", float("nan")))]
+    if rigid:
+        axes[2].axhline(rigid[0], color="k", lw=0.8, ls="--", label="undeformed")
+        axes[2].legend(fontsize=8)
+    axes[2].set_yscale("log")
+    axes[2].set_title("the nose's resistance (Forrestal's N*; flat face 1)", fontsize=9)
     fig.suptitle("Elastoplastic 4340 Rc 45 projectile (open markers: the run did not stop)")
     return save_figure(fig, png, dpi=110)
 
@@ -324,8 +512,8 @@ def plot_noses(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path, n: int 
     if not cases:
         return None
     plt = _pyplot()
-    fig, axes = plt.subplots(1, len(cases), figsize=(max(5.0, 3.6 * len(cases)), 5.4), squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(1, len(cases), figsize=(max(5.0, 3.6 * len(cases)), 5.4),
+                             squeeze=False, layout="constrained")
     image = None
     for ax, r in zip(axes[0], cases):
         body = final_body(Path(out_dir) / r["case"])
@@ -371,20 +559,30 @@ def main(argv: list[str] | None = None) -> int:
         tmp = Path(tempfile.mkdtemp(prefix="rvd_smoke_"))
         out_dir, figures = tmp / "runs", tmp / "figures"
         run(0.004, (670.0,), out_dir=out_dir, workers=1, overrides=SMOKE)
+        load_rows = forrestal_load(out_dir, 0.004, (670.0,), t_end=5e-5, overrides=SMOKE)
     else:
         out_dir, figures = sweep_dir(args.dx), args.figures
+        velocities = [float(v) for v in args.velocities.split(",")]
         if not args.plot_only:
-            run(args.dx, [float(v) for v in args.velocities.split(",")], out_dir=out_dir,
-                workers=args.workers)
+            run(args.dx, velocities, out_dir=out_dir, workers=args.workers)
+            load_rows = forrestal_load(out_dir, args.dx, velocities)
+        else:
+            load_rows = read_forrestal_load(out_dir)
     rows = table(out_dir)
     print(markdown(rows))
     print()
     print(threshold_sentence(threshold(rows)))
     print(threshold_sentence(threshold(rows, model="elastic")))
     print(check_sentence(rows))
+    print()
+    print("Under Forrestal's load (no particles):")
+    print(load_markdown(load_rows))
+    print()
+    print(threshold_sentence(threshold(load_rows)))
     suffix = "" if abs(args.dx - 0.003) < 1e-9 or args.smoke else f"_dx{args.dx * 1e3:g}"
-    print(plot_depth(out_dir, rows, figures / f"rigid_vs_deformable_depth{suffix}.png"))
-    print(plot_nose(rows, figures / f"rigid_vs_deformable_nose{suffix}.png"))
+    print(plot_depth(out_dir, rows, figures / f"rigid_vs_deformable_depth{suffix}.png",
+                     load_rows))
+    print(plot_nose(rows, figures / f"rigid_vs_deformable_nose{suffix}.png", load_rows))
     print(plot_noses(out_dir, rows, figures / f"rigid_vs_deformable_noses{suffix}.png"))
     print(f"{time.perf_counter() - t0:.1f} s; {note0} at the start, {machine_note()} at the end")
     return 0
