@@ -429,15 +429,14 @@ def plot_depth(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path,
                              label=f"{model}, Forrestal's load (no SPH)")
     axes[1].axhspan(-100 * LIMIT, 100 * LIMIT, color="0.9", label=f"+-{100 * LIMIT:g} %")
     axes[1].axhline(0.0, color="k", lw=0.8)
-    axes[0].set(xlabel="striking velocity [m/s]", ylabel="depth [mm]",
-                title="depth (open: did not stop)")
-    axes[1].set(xlabel="striking velocity [m/s]", ylabel="depth against the rigid body [%]",
-                title="the cost of the rigid assumption")
-    for ax in axes:
+    titles = (("depth [mm]", "depth (open: did not stop)"),
+              ("depth against the rigid body [%]", "the cost of the rigid assumption"))
+    for ax, (ylabel, title) in zip(axes, titles):
+        ax.set(xlabel="striking velocity [m/s]", ylabel=ylabel, title=title)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    dx = rows[0]["dx"] * 1e3 if rows else float("nan")
-    fig.suptitle(f"Rigid against deformable projectile, grout (forrestal scene), dx = {dx:g} mm, "
+    spacing = f"dx = {rows[0]['dx'] * 1e3:g} mm, " if rows else ""
+    fig.suptitle(f"Rigid against deformable projectile, grout (forrestal scene), {spacing}"
                  "mesh 3 mm")
     return save_figure(fig, png, dpi=110)
 
