@@ -29,7 +29,9 @@ Command
     ``.venv/bin/python examples/rigid_vs_deformable.py --workers 1 [--dx 0.003]
     [--velocities 371,670,1126,1500,2000,2500]``; ``--plot-only`` redraws the table and figures
     from the finished cases; ``--smoke``: 670 m/s at 4 mm, 50 us, the three models, in a
-    temporary directory.
+    temporary directory. ``... --erosion 1.5 [--erosion-velocities 1500]``: the rigid and the
+    eroding elastoplastic body (:func:`run_erosion`, the penalty contact alone) into
+    ``RUNS/rvd_dx<mm>_erosion<strain>/``, its table only.
 
     One ``coupling.sweep.sweep`` per velocity, slowest first (so a stopped study has its cheap
     cases), over the three models into ``RUNS/rvd_dx<mm>/`` with the default runner (each case
@@ -104,6 +106,23 @@ def run(dx: float = 0.003, velocities: Sequence[float] = VELOCITIES, out_dir: Pa
                       workers=workers, overrides={**OVERRIDES, **(overrides or {})})
     write_csv(out_dir / CSV_NAME, rows)
     return rows
+
+
+def erosion_dir(dx: float, strain: float, root: Path = RUNS) -> Path:
+    """``root/rvd_dx<mm>_erosion<strain>``: the sweep of :func:`run_erosion`."""
+    return Path(root) / f"rvd_dx{dx * 1e3:g}_erosion{strain:g}"
+
+
+def run_erosion(dx: float, strain: float, velocities: Sequence[float], workers: int = 1,
+                out_dir: Path | None = None) -> list[dict[str, Any]]:
+    """The elastoplastic body with element erosion at the equivalent plastic strain ``strain``
+    [-] and the rigid body, both on the penalty contact alone (``numerics.wall = "penalty"``:
+    the wall particles follow a fixed surface and do not support erosion), at ``velocities``
+    [m/s] and ``dx`` [m]; same layout as :func:`run`. Returns the sweep rows."""
+    out_dir = erosion_dir(dx, strain) if out_dir is None else Path(out_dir)
+    return run(dx, velocities, out_dir=out_dir, workers=workers,
+               models=("rigid", "elastoplastic"),
+               overrides={"projectile.erosion_strain": strain, "numerics.wall": "penalty"})
 
 
 def _number(value: Any) -> float:
@@ -552,8 +571,27 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--velocities", default=",".join(f"{v:g}" for v in VELOCITIES),
                         help="striking velocities [m/s], comma-separated")
     parser.add_argument("--figures", type=Path, default=FIGURES)
+    parser.add_argument("--erosion", type=float, default=None, metavar="STRAIN",
+                        help="instead: the rigid and the eroding elastoplastic body (erosion at "
+                             "this plastic strain) on the penalty contact, at "
+                             "--erosion-velocities; prints their table")
+    parser.add_argument("--erosion-velocities", default="1500",
+                        help="striking velocities of --erosion [m/s], comma-separated")
     args = parser.parse_args(argv)
     t0, note0 = time.perf_counter(), machine_note()
+    if args.erosion is not None and not args.smoke:
+        out_dir = erosion_dir(args.dx, args.erosion)
+        if not args.plot_only:
+            run_erosion(args.dx, args.erosion,
+                        [float(v) for v in args.erosion_velocities.split(",")],
+                        workers=args.workers, out_dir=out_dir)
+        rows = table(out_dir)
+        print(markdown(rows))
+        print()
+        print(threshold_sentence(threshold(rows)))
+        print(f"{time.perf_counter() - t0:.1f} s; {note0} at the start, {machine_note()} at "
+              "the end")
+        return 0
     if args.smoke:
         tmp = Path(tempfile.mkdtemp(prefix="rvd_smoke_"))
         out_dir, figures = tmp / "runs", tmp / "figures"
