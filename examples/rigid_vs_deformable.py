@@ -494,6 +494,7 @@ def plot_nose(rows: Sequence[dict[str, Any]], png: Path,
     if rigid:
         axes[2].axhline(rigid[0], color="k", lw=0.8, ls="--", label="undeformed")
         axes[2].legend(fontsize=8)
+    axes[1].set_yscale("symlog", linthresh=0.01)
     axes[2].set_yscale("log")
     axes[2].set_title("the nose's resistance (Forrestal's N*; flat face 1)", fontsize=9)
     fig.suptitle("Elastoplastic 4340 Rc 45 projectile (open markers: the run did not stop)")
