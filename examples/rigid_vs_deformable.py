@@ -407,6 +407,13 @@ def _pyplot():
     return plt
 
 
+def _finished(rows: Sequence[dict[str, Any]], key: str, scale: float = 1.0):
+    """(velocities, values x scale) of the rows that ended in :data:`FINAL` (the lines of the
+    figures; the other rows are drawn as open markers only)."""
+    done = [r for r in rows if r["status"] in FINAL]
+    return [r["velocity"] for r in done], [r[key] * scale for r in done]
+
+
 def plot_depth(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path,
                load_rows: Sequence[dict[str, Any]] = ()) -> Path:
     """Depth against striking velocity per model (open markers: the run did not end in
@@ -427,8 +434,7 @@ def plot_depth(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path,
         mine = [r for r in rows if r["model"] == model]
         if not mine:
             continue
-        vs = [r["velocity"] for r in mine]
-        axes[0].plot(vs, [r["depth"] * 1e3 for r in mine], ls, color=colour, lw=1, label=model)
+        axes[0].plot(*_finished(mine, "depth", 1e3), ls, color=colour, lw=1, label=model)
         for r in mine:
             axes[0].plot(r["velocity"], r["depth"] * 1e3, marker, color=colour,
                          mfc=colour if r["status"] in FINAL else "none")
@@ -439,8 +445,8 @@ def plot_depth(out_dir: Path, rows: Sequence[dict[str, Any]], png: Path,
                 axes[1].plot(*zip(*pairs), ls, marker=marker, color=colour, label=model)
         loaded = [r for r in load_rows if r["model"] == model]
         if loaded:
-            axes[0].plot([r["velocity"] for r in loaded], [r["depth"] * 1e3 for r in loaded],
-                         ":", color=colour, lw=1.2, label=f"{model}, Forrestal's load")
+            axes[0].plot(*_finished(loaded, "depth", 1e3), ":", color=colour, lw=1.2,
+                         label=f"{model}, Forrestal's load")
             pairs = [(r["velocity"], 100 * r["vs_rigid"]) for r in loaded
                      if model in DEFORMABLE and math.isfinite(r["vs_rigid"])]
             if pairs:
@@ -474,13 +480,12 @@ def plot_nose(rows: Sequence[dict[str, Any]], png: Path,
               (axes[2], "nose_factor", 1.0, "nose factor N* of the final nose"))
     for ax, key, scale, label in panels:
         if mine:
-            ax.plot([r["velocity"] for r in mine], [r[key] * scale for r in mine], ls,
-                    color=colour, lw=1)
+            ax.plot(*_finished(mine, key, scale), ls, color=colour, lw=1)
             for r in mine:
                 ax.plot(r["velocity"], r[key] * scale, marker, color=colour,
                         mfc=colour if r["status"] in FINAL else "none")
         if loaded and key in loaded[0]:
-            ax.plot([r["velocity"] for r in loaded], [r[key] * scale for r in loaded], ":",
+            ax.plot(*_finished(loaded, key, scale), ":",
                     marker=marker, mfc="none", color=colour, label="Forrestal's load (no SPH)")
             ax.plot([], [], ls, marker=marker, color=colour, label="SPH target")
             ax.legend(fontsize=8)
