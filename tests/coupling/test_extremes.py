@@ -191,22 +191,25 @@ def test_high_velocity_elastic_wall_small_cfl_fast():
     assert row["energy_error"] < 0.01
 
 
-def test_high_velocity_elastic_wall_small_cfl_without_growth_limit_fails(monkeypatch):
-    """The same case with the growth limit off goes unstable or blows its energy: the limit is
-    what makes it pass (the test above is not a pass by luck)."""
+def test_high_velocity_elastic_wall_small_cfl_without_growth_limit(monkeypatch):
+    """The same case with the growth limit off. It went unstable at 8.7 us while the wall's
+    mirror images (points across the axis near the tip) were bound to the tip segment, whose
+    nodes the flank's forward push on them then pumped; bound to the surface beside them
+    (coupling/wall.py) the case is stable without the limit too (measured: energy error 6.4e-5,
+    0 inside; 8.9e-5 with the limit)."""
     from coupling import simulation
 
     monkeypatch.setattr(simulation, "DT_GROWTH", math.inf)
     row = run_case(ELASTIC_JITTER)
-    assert row["class"] in ("unstable", "inside", "energy"), row
+    _check_high(row)
+    assert row["energy_error"] < 0.01
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known limit (docs/stability.md, the elastic map): an "
-                   "elastic projectile at 3000 m/s with wall particles (2 mm) at CFL >= 0.4 lets "
-                   "one particle centre into the nose tip for a step (measured 1, energy 0.59 %); "
-                   "clean at CFL 0.2-0.3 and at 3-4 mm")
 def test_high_velocity_3000_elastic_wall_cfl_04_no_particle_inside():
+    """3000 m/s, elastic, wall particles (2 mm), CFL 0.4, 60 us: no particle centre inside (a
+    strict xfail while the wall's mirror images were bound to the tip segment: one inside for a
+    step, energy 0.59 %; measured now 0 inside, energy error 1.4 %, docs/stability.md)."""
     row = run_case({**ELASTIC_JITTER, "numerics.end_time": 6e-5, "impact.velocity": 3000.0,
                     "target.dx": 0.002, "numerics.cfl": 0.4})
     _check_high(row)
