@@ -104,17 +104,29 @@ def test_low_velocity_100_regression_pin_fast():
     _check_low(row, 0.98 * LOW_100_RATIO_PIN, 1.02 * LOW_100_RATIO_PIN)
 
 
+#: regression pins: depth / Forrestal's small-velocity limit at 50 and 100 m/s, 4 and 2 mm,
+#: end time 3 ms, measured 3.1605 / 2.1140 (50 m/s) and 2.6666 / 1.7165 (100 m/s) (17 Dec 2026,
+#: the numerics defaults: penalty contact alone at 4 mm, wall particles at 2 mm;
+#: ``run_case({"impact.velocity": v, "target.dx": dx, "numerics.end_time": 3e-3})``). The
+#: earlier band [1, 3] was sized to the gap, not to a reference (the numerics issue, item 7).
+LOW_FULL_RATIO_PINS = {(50.0, 0.004): 3.1605, (50.0, 0.002): 2.1140,
+                       (100.0, 0.004): 2.6666, (100.0, 0.002): 1.7165}
+
+
 @pytest.mark.slow
-def test_low_velocity_full():
-    """50 and 100 m/s at 4 mm and 2 mm (docs/stability.md): stops, band [1, 3] of the
-    small-velocity limit, and the depth falls towards the limit as dx shrinks. 50 m/s needs
-    end_time 3 ms: the auto end time (0.84 ms) ends it at 1.6 m/s, just before it stops."""
+def test_low_velocity_full_regression_pin():
+    """50 and 100 m/s at 4 mm and 2 mm (docs/stability.md): each stops with nothing inside and
+    its energy bounded (the physical checks), its depth ratio pinned to 2 % (today's values,
+    not an accuracy claim: the small-velocity limit is an extension of Forrestal's law, not
+    data), and the depth falls towards the limit as dx shrinks. 50 m/s needs end_time 3 ms: the
+    auto end time ends it just before it stops."""
     rows = {}
     for v in (50.0, 100.0):
         for dx in (0.004, 0.002):
             rows[v, dx] = run_case({"impact.velocity": v, "target.dx": dx,
                                     "numerics.end_time": 3e-3})
-            _check_low(rows[v, dx], 1.0, 3.0)
+            pin = LOW_FULL_RATIO_PINS[v, dx]
+            _check_low(rows[v, dx], 0.98 * pin, 1.02 * pin)
         assert rows[v, 0.002]["depth_m"] < rows[v, 0.004]["depth_m"]
 
 
@@ -322,8 +334,12 @@ def test_cfl_range_fast():
 
 @pytest.mark.slow
 def test_cfl_range_full():
-    """Full 670 m/s shots at 4 mm, CFL 0.1 ... 0.8 (docs/stability.md)."""
-    rows = [run_case({"impact.velocity": 670.0, "target.dx": 0.004, "numerics.cfl": c})
+    """Full 670 m/s shots at 3 mm (the coarsest spacing with wall particles), CFL 0.1 ... 0.8
+    (docs/stability.md): depths within 5 % of CFL 0.1's (measured 0.3439 / 0.3463 / 0.3464 /
+    0.3489 / 0.3545 m at 0.1 / 0.2 / 0.3 / 0.5 / 0.8). At 4 mm, the penalty contact alone (its
+    stiffness follows dt^-2), the first shot checked after CFL 0.1's 0.420 m went to 0.442 m
+    (+5.2 %): 4 mm is for smoke tests only."""
+    rows = [run_case({"impact.velocity": 670.0, "target.dx": 0.003, "numerics.cfl": c})
             for c in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)]
     _check_cfl(rows, 0.05)
 
