@@ -411,12 +411,17 @@ class Simulation:
         """A warning [text] when the nose went deeper than the finest particles of a target
         that it did not perforate ('' otherwise): the depth was then made in coarser particles
         and near the rear face, sized from Forrestal's depth P (coupling/sizing.py), so it is
-        not this target's answer."""
+        not this target's answer. A slab (thinner than the semi-infinite rule 1.6 P + 2 l_n) with
+        fine particles through its thickness gets none: a nose past its rear face is a result."""
         fine = self.fine_depth()
         depth = max(self.max_depth, self.nose()[0])
         if fine is None or self.status == "perforated" or depth <= fine:
             return ""
         t = self.scene.target
+        semi = 1.6 * self.scene.reference_depth() + 2.0 * self.scene.projectile.nose_length()
+        slab = t.thickness < semi
+        if slab and fine >= t.thickness:     # a slab fine through: past its rear face is a result
+            return ""
         return (f"the nose reached {depth / mm:.0f} mm, past the fine core ({fine / mm:.0f} mm; "
                 f"the target is {t.thickness / mm:.0f} mm thick, sized from Forrestal's "
                 f"{self.scene.reference_depth() / mm:.0f} mm): this depth is not the target's "

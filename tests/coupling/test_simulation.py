@@ -129,3 +129,8 @@ def test_a_nose_past_the_fine_core_is_flagged(caplog):
     assert s["fine_core_fraction"] == pytest.approx(s["penetration_depth_m"] / 0.01)
     assert "past the fine core (10 mm" in s["warning"]
     assert "target.core_depth" in caplog.text
+    # a slab fine through its thickness: a nose past its rear face is a result, not a warning
+    slab = _scene(1126.0, end_time=4e-5, **{"target.thickness": 0.03, "target.core_depth": 0.03})
+    s = simulate(slab).summary
+    assert s["status"] == "end_time" and s["penetration_depth_m"] > 0.03
+    assert s["warning"] is None and s["fine_core_fraction"] > 1.0
