@@ -27,7 +27,6 @@ Units: SI (impulse in N s, depth in m).
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from pathlib import Path
@@ -43,13 +42,6 @@ from examples.common import machine_note, markdown_table  # noqa: E402
 ZONES = ("nose 0-1/4", "nose 1/4-1/2", "nose 1/2-3/4", "nose 3/4-1", "shank", "rear face")
 OVERRIDES = {"output.frames": 0, "output.render": False, "numerics.threads": 1,
              "output.checkpoint_every": 0.0}
-
-
-def nose_length(scene) -> float:
-    """Length of the tangent-ogive nose [m]: sqrt(s^2 - (s - a)^2), s = CRH d, a = d / 2."""
-    a = 0.5 * scene.projectile.diameter
-    s = scene.projectile.crh * scene.projectile.diameter
-    return math.sqrt(s * s - (s - a) ** 2)
 
 
 def zones(x: np.ndarray, z_tip: float, l_nose: float, length: float) -> np.ndarray:
@@ -74,7 +66,7 @@ def run(scene, depth_bin: float = 0.06, n_bins: int = 6) -> dict[str, Any]:
     if sim.wall is None:
         raise SystemExit("this scene has no wall particles (numerics.wall resolved to "
                          "'penalty'): use a finer target.dx or numerics.wall = 'particles'")
-    l_nose = nose_length(scene)
+    l_nose = scene.projectile.nose_length()
     length = float(scene.projectile.length)
     out = {"penalty": np.zeros((len(ZONES), n_bins)), "wall": np.zeros((len(ZONES), n_bins))}
     t0 = time.perf_counter()

@@ -346,7 +346,7 @@ def test_contact_split_impulses_add_up_to_the_momentum_loss():
     assert res["status"] == "end_time"
     assert pen.sum() + wall.sum() == pytest.approx(res["momentum_loss"], rel=1e-9)
     assert pen[:4].sum() > 0.0 and wall[:4].sum() > 0.0
-    l_n = contact_split.nose_length(scene)
+    l_n = scene.projectile.nose_length()
     assert l_n == pytest.approx(21.4e-3, rel=1e-2)   # CRH 3, d = 12.9 mm
     x = np.array([[0.0, 0.0], [0.005, -0.3 * l_n], [0.00645, -0.05], [0.004, -0.0889]])
     assert contact_split.zones(x, 0.0, l_n, 0.0889).tolist() == [0, 1, 4, 5]
