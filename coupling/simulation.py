@@ -32,6 +32,7 @@ from sph.errors import UnstableError
 
 from .contact import Contact, ContactParams, inside_body
 from .output import read_history  # noqa: F401  (part of this module's API: simulate's history)
+from .sizing import semi_infinite_thickness
 from .units import mm, ms
 
 log = logging.getLogger(__name__)
@@ -418,8 +419,8 @@ class Simulation:
         if fine is None or self.status == "perforated" or depth <= fine:
             return ""
         t = self.scene.target
-        semi = 1.6 * self.scene.reference_depth() + 2.0 * self.scene.projectile.nose_length()
-        slab = t.thickness < semi
+        slab = t.thickness < semi_infinite_thickness(self.scene.reference_depth(),
+                                                      self.scene.projectile.nose_length())
         if slab and fine >= t.thickness:     # a slab fine through: past its rear face is a result
             return ""
         return (f"the nose reached {depth / mm:.0f} mm, past the fine core ({fine / mm:.0f} mm; "

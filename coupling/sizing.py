@@ -83,6 +83,12 @@ MAX_PARTICLES = 2e7
 DEFAULT_DX_DIAMETER = 0.0129
 
 
+def semi_infinite_thickness(depth: float, nose_length: float) -> float:
+    """The thickness [m] below which a target is a slab: ``1.6 P + 2 l_n`` (module docstring)
+    for Forrestal's depth P [m] and the nose length l_n [m]."""
+    return 1.6 * depth + 2.0 * nose_length
+
+
 def production_dx(diameter: float) -> float:
     """The production particle spacing [m] for a projectile of ``diameter`` [m]:
     ``DEFAULT_DX * (diameter / DEFAULT_DX_DIAMETER)``, the grout scene's particles per diameter
@@ -117,7 +123,8 @@ def resolve(scene):
     ln = scene.projectile.nose_length()
     depth = scene.reference_depth()
     t = scene.target
-    thickness = t.thickness if t.thickness != AUTO else max(1.6 * depth + 2.0 * ln, 0.1)
+    semi = semi_infinite_thickness(depth, ln)
+    thickness = t.thickness if t.thickness != AUTO else max(semi, 0.1)
     core_radius = t.core_radius if t.core_radius != AUTO else 2.0 * d
     core_depth = t.core_depth if t.core_depth != AUTO else min(1.3 * depth + ln, thickness)
     if t.radius != AUTO:
@@ -138,7 +145,7 @@ def resolve(scene):
         # max(depth, l_n): below Forrestal's threshold velocity his small-velocity depth
         # is shorter than the nose, and the code's depth there is about twice his
         path, k = max(depth, ln), 5.0
-        if thickness < 1.6 * depth + 2.0 * ln:       # a slab: the exit path
+        if thickness < semi:                         # a slab: the exit path
             from .simulation import EXIT_MARGIN, EXIT_QUIET
 
             path = thickness + scene.projectile.length + (EXIT_MARGIN + EXIT_QUIET) * d
