@@ -23,6 +23,17 @@ def block(radius, thickness, dx, mat, geometry="axisymmetric", origin=(0.0, 0.0)
     return Particles.from_lattice(lat, mat, geometry)
 
 
+def flat_wall(width, dx, layers=3):
+    """Wall particles (sph.wall) of a flat wall at rest under z = 0: ``layers`` rows at depths
+    (k + 1/2) dx, spaced dx over [0, width] [m], normal +z, areas dx^2. Returns the
+    ``Target(wall=...)`` tuple (x (K, 2), v (K, 2), normal (K, 2), area (K,), dx (K,))."""
+    r = np.arange(0.5, round(width / dx)) * dx
+    x = np.array([[ri, -(k + 0.5) * dx] for k in range(layers) for ri in r])
+    n = len(x)
+    return (x, np.zeros((n, 2)), np.tile([0.0, 1.0], (n, 1)), np.full(n, dx * dx),
+            np.full(n, dx))
+
+
 def join(a: Particles, b: Particles) -> Particles:
     """Concatenate two particle sets."""
     return Particles(*(np.concatenate([fa, fb]) for fa, fb in zip(a, b)))

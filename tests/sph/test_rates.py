@@ -7,7 +7,7 @@ import pytest
 
 from sph import Boundary, SPHNumerics, Target
 
-from .helpers import block, paper_elastic
+from .helpers import block, flat_wall, paper_elastic
 
 DX = 1e-3
 
@@ -174,8 +174,7 @@ def _with_wall(geometry, seed):
     _random_state(parts, seed=seed + 1)
     parts.p[:] = np.abs(parts.p) + 2e8              # compressive: n . S . n < 0 for every pair
     rng = np.random.default_rng(seed + 2)
-    r = np.arange(0.5, 8) * DX
-    xw = np.array([[ri, -(k + 0.5) * DX] for k in range(3) for ri in r])
+    xw = flat_wall(8 * DX, DX)[0]
     k = len(xw)
     ang = rng.uniform(-0.3, 0.3, k)
     nw = np.column_stack([np.sin(ang), np.cos(ang)])  # outward normal, towards the target (+z)
@@ -222,12 +221,8 @@ def test_wall_static_pressure_holds_a_particle_row():
     mat = paper_elastic()
     parts = block(8 * DX, 8 * DX, DX, mat, "planar")
     parts.p[:] = 1e8
-    r = np.arange(0.5, 8) * DX
-    xw = np.array([[ri, -(k + 0.5) * DX] for k in range(3) for ri in r])
-    k = len(xw)
-    nw = np.tile([0.0, 1.0], (k, 1))
     tgt = Target(parts, mat, boundary=Boundary(axis="free"), geometry="planar",
-                 wall=(xw, np.zeros((k, 2)), nw, np.full(k, DX * DX), np.full(k, DX)))
+                 wall=flat_wall(8 * DX, DX))
     tgt.compute_rates()
     a = tgt.state.a
     bottom = parts.x[:, 1] < DX

@@ -13,7 +13,7 @@ import pytest
 
 from sph import Boundary, SPHNumerics, Target
 from sph.materials import song_cai_2003
-from tests.sph.helpers import block, paper_elastic
+from tests.sph.helpers import block, flat_wall, paper_elastic
 
 DX = 1e-3
 W = 8 * DX          # column radius [m]
@@ -26,10 +26,7 @@ def _strike(mat, v0, t_end):
     wall (steps,) [N], the lowest particle z seen at any step [m])."""
     parts = block(W, H, DX, mat)
     parts.v[:, 1] = -v0
-    xs = (np.arange(int(round(W / DX))) + 0.5) * DX
-    wx = np.array([[x, -(k + 0.5) * DX] for k in range(3) for x in xs])
-    wall = (wx, np.zeros_like(wx), np.tile([0.0, 1.0], (len(wx), 1)),
-            np.full(len(wx), DX * DX), np.full(len(wx), DX))
+    wall = flat_wall(W, DX)
     num = SPHNumerics(viscosity_switch="cullen_dehnen", smoothing="density", wall_viscosity=0.0)
     tgt = Target(parts, mat, numerics=num, boundary=Boundary(outer="confined"), wall=wall)
     forces, zmin = [], np.inf
