@@ -71,10 +71,10 @@ def run(scene, depth_bin: float = 0.06, n_bins: int = 6) -> dict[str, Any]:
     out = {"penalty": np.zeros((len(ZONES), n_bins)), "wall": np.zeros((len(ZONES), n_bins))}
     t0 = time.perf_counter()
     p0 = float(sim.body.axial_momentum())
-    status = None
-    while status is None:
-        dt = sim.stable_dt()
-        sim.step()
+    for frame in sim.frames(every=1):          # one frame per step taken
+        if frame.status == "unstable":        # the step that raised did not finish
+            break
+        dt = sim.dt_last
         surface = sim.body.surface()
         z_tip = float(surface.x[:, 1].max())
         col = min(n_bins - 1, int(max(z_tip, 0.0) / depth_bin))
@@ -82,8 +82,8 @@ def run(scene, depth_bin: float = 0.06, n_bins: int = 6) -> dict[str, Any]:
         f_wall = sim.wall.nodal_forces(sim.target.wall_forces(), len(surface.x))
         for key, f in (("penalty", sim.last_contact.f_nodes), ("wall", f_wall)):
             out[key][:, col] -= dt * np.bincount(zone, weights=f[:, 1], minlength=len(ZONES))
-        status, _ = sim.check()
-    return {**out, "summary": sim.summary(), "status": status, "wall_s": time.perf_counter() - t0,
+    return {**out, "summary": sim.summary(), "status": sim.status,
+            "wall_s": time.perf_counter() - t0,
             "momentum_loss": p0 - float(sim.body.axial_momentum())}
 
 
