@@ -449,13 +449,7 @@ class RunWriter:
         """
         if not self.checkpoint_path.is_file():
             raise OutputError(f"{str(self.out_dir)!r} holds no checkpoint.npz")
-        try:
-            with np.load(self.checkpoint_path, allow_pickle=False) as data:
-                flat = {k: data[k] for k in data.files}
-        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
-            raise OutputError(f"checkpoint {str(self.checkpoint_path)!r} is unreadable: "
-                              f"{exc}") from exc
-        time = flat.pop(_TIME_KEY, None)
+        state, time = read_checkpoint(self.checkpoint_path)
         if self.resume and time is not None:
             t = float(time)
             self.truncate_history(t)
@@ -464,7 +458,7 @@ class RunWriter:
                 if kept != self._pvd[series]:
                     self._pvd[series] = kept
                     self._write_pvd(series)
-        return _unflatten(flat)
+        return state
 
     def checkpoint_time(self) -> float | None:
         """The simulated time stored with the checkpoint [s], or None."""
@@ -472,6 +466,20 @@ class RunWriter:
             return None
         with np.load(self.checkpoint_path, allow_pickle=False) as data:
             return float(data[_TIME_KEY]) if _TIME_KEY in data.files else None
+
+
+def read_checkpoint(path: str | Path) -> tuple[dict[str, Any], float | None]:
+    """A ``checkpoint.npz`` written by :meth:`RunWriter.save_checkpoint`, read only: (the state,
+    nested dicts restored, 0-d entries as Python scalars, arrays bit-identical; the simulated
+    time stored with it [s] or None). OutputError if it is unreadable."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            flat = {k: data[k] for k in data.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        raise OutputError(f"checkpoint {str(path)!r} is unreadable: {exc}") from exc
+    time = flat.pop(_TIME_KEY, None)
+    return _unflatten(flat), (None if time is None else float(time))
 
 
 def read_history(path: str | Path) -> dict[str, np.ndarray]:

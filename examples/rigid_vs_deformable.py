@@ -509,7 +509,7 @@ def plot_nose(rows: Sequence[dict[str, Any]], png: Path,
 def final_body(case_dir: Path):
     """The case's body at its final checkpoint (``checkpoint.npz``), or None without one: the
     :class:`fem.Body` of its ``scene.toml`` with the checkpoint's body state."""
-    from coupling.output import _unflatten
+    from coupling.output import read_checkpoint
     from coupling.scene import load_scene
     from coupling.simulation import Simulation
 
@@ -517,8 +517,7 @@ def final_body(case_dir: Path):
     path = case_dir / "checkpoint.npz"
     if not path.is_file():
         return None
-    with np.load(path, allow_pickle=False) as data:
-        state = _unflatten({k: data[k] for k in data.files if k.startswith("body/")})
+    state, _ = read_checkpoint(path)
     body = Simulation._build_body(load_scene(case_dir / "scene.toml"))
     body.set_state(state["body"])
     return body
