@@ -68,7 +68,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernel import dw_cubic, w_cubic
-from .wall import pair_active, wall_pair, wall_velocity_jump
+from .wall import pair_active, wall_grad_pair, wall_pair
 
 TWO_PI = 2.0 * math.pi
 
@@ -198,7 +198,8 @@ def prepare_loop(x, v, m, rho, c, p, s, dx0, cm, axisym, r_floor, use_as, as_eps
 def wall_rows_loop(pk, n_real, xw, vw, nw, aw, dxw, rho_ref, axisym, r_floor):
     """Write the wall rows n_real + k of the packed array pk (row layout of
     sph.rates.prepare_loop; the wall's velocity in columns 2-3, its normal in WALL_NR, WALL_NZ,
-    C = I, no stress: a target-wall pair uses the target particle's own stress).
+    C = I, no stress: a target-wall pair uses the target particle's stress and its free-slip
+    reflection, sph.wall).
 
     xw (K, 2) positions [m]; vw (K, 2) the wall's velocity [m/s]; nw (K, 2) unit outward
     normal [-]; aw (K,) area in the r-z plane [m^2]; dxw (K,) spacing [m]; rho_ref a density
@@ -429,8 +430,8 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
     [W/kg] (0 without it). The pair viscosity is scaled by (f_i + f_j) / 2, f = pk[:, PK_FV].
 
     Wall particles (sph.wall): rows ``i >= n_real`` of pk are wall particles of a body in
-    contact. A target-wall pair is the target particle and its mirror image in the wall, along
-    the wall's normal (sph.wall.wall_pair); wall-wall pairs and the wall rows' hoop term are
+    contact. A target-wall pair is the target particle and its free-slip mirror image in the
+    wall (sph.wall.wall_pair); wall-wall pairs and the wall rows' hoop term are
     skipped, so ``eta_i A_i a_i`` of a wall row is the target's force on that wall particle and,
     pair by pair, minus its force on the target. awall (N, 2) receives the part of a_i due to
     wall particles (real rows) [m/s^2] and dewall (N,) the viscous heating by wall pairs [W/kg]
@@ -608,8 +609,9 @@ def gradient_loop(pk, reff, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, 
     or det M_i <= DET_LO). d_tt = u_i / reff_i (axisymmetric), 0 (planar). Pair weights
     A_j om_ij / w_i with om_ij = (w_i + w_j) / 2, images with the continued ring weight.
     Only the real rows i < n_real are computed; their wall neighbours (sph.wall, the last of
-    each sorted row) contribute the normal velocity of i's mirror image in the wall while i
-    presses on it (:func:`_wall_gradient`); the wall rows' d, w and cm are left as they are.
+    each sorted row) contribute the velocity jump of i's free-slip image in the wall while i
+    presses on it (:func:`_wall_gradient`, sph.wall.wall_grad_pair); the wall rows' d, w and
+    cm are left as they are.
     """
     ww = 2.0 * TWO_PI * r_wall if axisym else 0.0
     n = pk.shape[0]
@@ -779,8 +781,8 @@ def _wall_gradient(pk, idx, i, k0, k1, axisym, near_axis, near_wall, r_wall, ww)
                 nr = -pk[j, WALL_NR]
             if not pair_active(ui, vi, uw, pk[j, PK_V], nr, pk[j, WALL_NZ], s0, s1, s2, s3):
                 continue
-            du, dv = wall_velocity_jump(ui, vi, uw, pk[j, PK_V], nr, pk[j, WALL_NZ])
-            g = _grad(dxr, dz, h, du, dv, aj * 0.5 * (wi + wjm))
+            g = wall_grad_pair(dxr, dz, h, ui, vi, uw, pk[j, PK_V], nr, pk[j, WALL_NZ],
+                               aj * 0.5 * (wi + wjm))
             for q in range(8):
                 acc[q] += g[q]
     return acc

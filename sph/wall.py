@@ -8,19 +8,38 @@ the N real particles, so a target particle next to the wall has its full kernel 
 the no-penetration condition is imposed at the wall, not at a particle centre held a contact
 radius off the surface.
 
-Each target-wall pair is the target particle f and *its own mirror image in the wall*, seen
-along the wall's outward normal n (the normal of the surface at the wall particle's attachment
-point), as in the mirror (ghost) boundaries of Libersky et al. 1993 and Adami et al.'s mirrored
-velocity, but taken per pair so that the pair stays exactly conservative:
+Each target-wall pair is the target particle f and *its own free-slip mirror image in the
+wall*, seen in the wall's frame (outward normal n, the normal of the surface at the wall
+particle's attachment point, and tangent t in the r-z plane), as in the mirror (ghost)
+boundaries of Libersky et al. 1993 and Adami et al.'s mirrored velocity, but taken per pair so
+that the pair stays exactly conservative. Reflecting across the wall keeps the normal-normal and
+tangential-tangential parts of a tensor and reverses its shear part, so the image of S_f is
+S_f' = R S_f R (R = I - 2 n n) and the pair sees
 
-- strain rate (eqs. 10-15): the wall particle contributes the image's velocity difference,
-  ``2 n [n . (V_w - v_f)]`` (V_w the wall's velocity): the wall is frictionless (free slip);
-- force (eqs. 4-5): the exact transpose of that, the pair term with the image's stress (the
-  particle's own) projected on n, ``m_f a_f = A_f A_w 2 om [n . (S_f grad_f W)] n``, and minus
-  the same on the wall particle, so momentum is conserved pair by pair and the work the pair
-  does is exactly the target's strain-energy change (no energy is booked at the wall);
+- force (eqs. 4-5): the pair term with the particle's and its image's stress,
+  ``om (S_f + S_f') grad W = 2 om (S_nn g_n n + S_tt g_t t)`` (S_nn = n . S_f . n,
+  S_tt = t . S_f . t, g_n, g_t the components of grad_f W),
+  ``m_f a_f = A_f A_w 2 om (S_nn g_n n + S_tt g_t t)``, and minus the same on the wall particle,
+  so momentum is conserved pair by pair; no shear stress is passed (frictionless);
+- strain rate (eqs. 10-15): the exact transpose of that force, so the work the pair does is
+  exactly the target's strain-energy change (no energy is booked at the wall): the image's
+  normal velocity jump ``2 [n . (V_w - v_f)]`` on the normal derivative, ``n (x) n g_n``, and the
+  tangential jump ``2 [t . (V_w - v_f)]`` on the tangential derivative, ``t (x) t g_t``
+  (V_w the wall's velocity); the shear rate d v_n / d t and d v_t / d n get nothing from the wall;
 - viscosity (eqs. 8-9): from the image's normal velocity, along n; its whole dissipation heats
   the target particle.
+
+Why the tangential term: in axisymmetry a uniform stress with sigma_rr = sigma_tt is in
+equilibrium only if the pair sums over the *whole* kernel support balance the hoop force (sph.rates
+module docstring); the wall particles stand in for the part of the support inside the body, and
+the radial part of that balance is the S_tt g_t term, summed against ring weights that grow with r.
+The normal-only pair (n . S_f grad W) n of earlier versions left a radial force of order
+p / (rho r) on the particles next to a wall with a radial tangent: in a confined HJC column struck
+onto the wall at 670 m/s (tests/sph/test_wall.py) it drove particles sideways at 300-700 m/s
+near the axis and through the wall (the lowest centre 5.5 dx inside it; a planar column, where
+the sums cancel by symmetry, was held at 0.4 dx); with both terms the axisymmetric column is
+held as the planar one, and at 670 m/s and 2 mm the wall particles carry 83 % of the
+projectile's axial impulse instead of 20 % (examples/contact_split.py, docs/results.md).
 
 A pair takes part only while f presses on the wall (n . S_f . n < 0) or approaches it (no
 adhesion: a gap may open). The rows hold the wall's velocity and normal (sph.rates.wall_rows_loop,
@@ -55,7 +74,7 @@ def wall_pair(dxr, dz, h, uf, vf, uw, vw, nr, nz, p0, p1, p2, p3, wsum, a_eta, r
 
     dxr, dz: x_f - x_w [m]; h: pair smoothing length [m]; (uf, vf) target velocity, (uw, vw)
     the wall's velocity [m/s]; (nr, nz) the wall's unit outward normal; p0..p3 the stress
-    bracket 2 om S_f (rr, rz, zr, zz) [Pa m] (the mirror image's stress is the particle's own);
+    bracket 2 om S_f (rr, rz, zr, zz) [Pa m] (the image's is its reflection, module docstring);
     wsum = w_f + w_w [m]; a_eta = A_w / eta_f [m^3/kg] (the wall's side passes A_f / eta_w and
     takes minus the acceleration); rho_f, c_f the target particle's density and sound speed;
     c_l, c_q, eps eqs. (8)-(9).
@@ -69,7 +88,11 @@ def wall_pair(dxr, dz, h, uf, vf, uw, vw, nr, nz, p0, p1, p2, p3, wsum, a_eta, r
     gr = dwv * dxr
     gz = dwv * dz
     gn = gr * nr + gz * nz
-    an = nr * (p0 * gr + p1 * gz) + nz * (p2 * gr + p3 * gz)
+    gt = -gr * nz + gz * nr
+    s_nn = nr * (p0 * nr + p1 * nz) + nz * (p2 * nr + p3 * nz)
+    s_tt = nz * (p0 * nz - p1 * nr) - nr * (p2 * nz - p3 * nr)
+    an = s_nn * gn
+    at = s_tt * gt
     vn = (uf - uw) * nr + (vf - vw) * nz   # normal velocity relative to the wall
     vx = 2.0 * vn * (nr * dxr + nz * dz)               # towards the mirror image: 2 vn
     de = 0.0
@@ -80,13 +103,31 @@ def wall_pair(dxr, dz, h, uf, vf, uw, vw, nr, nz, p0, p1, p2, p3, wsum, a_eta, r
         pq = rho_f * (c_l * c_f * amu + c_q * mu * mu) * wsum
         an -= pq * gn
         de = pq * gn * vn
-    return an * nr, an * nz, de, amu
+    return an * nr - at * nz, an * nz + at * nr, de, amu
 
 
 @njit(cache=True)
-def wall_velocity_jump(uf, vf, uw, vw, nr, nz):
-    """The velocity difference a wall particle contributes to a target particle's gradient
-    (eqs. 10-15): that of the particle's mirror image in the wall, 2 n [n . (V_w - v_f)]
-    [m/s]. Returns (du, dv)."""
-    proj = 2.0 * ((uw - uf) * nr + (vw - vf) * nz)
-    return proj * nr, proj * nz
+def wall_grad_pair(dxr, dz, h, uf, vf, uw, vw, nr, nz, aj):
+    """One target-wall pair's contribution to the raw gradient sums of the target particle f
+    (as sph.rates._grad; the exact transpose of :func:`wall_pair`'s force, module docstring):
+    the free-slip image's normal velocity jump on the normal derivative, its tangential jump
+    on the tangential derivative.
+
+    dxr, dz: x_f - x_w [m]; h: pair smoothing length [m]; (uf, vf) target velocity, (uw, vw)
+    the wall's velocity [m/s]; (nr, nz) the wall's unit outward normal; aj the pair's weight
+    A_w om / w_f [m^2]. Returns (du/dr, du/dz, dv/dr, dv/dz [1/s], M_rr, M_rz, M_zr, M_zz [-]),
+    M_ab = aj (x_w - x_f)_a (grad_f W)_b (the wall completes the support of the correction).
+    """
+    d2 = dxr * dxr + dz * dz
+    if d2 >= 4.0 * h * h or d2 <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    d = math.sqrt(d2)
+    dwv = aj * dw_cubic(d, h) / d
+    gr = dwv * dxr
+    gz = dwv * dz
+    gn = gr * nr + gz * nz
+    gt = -gr * nz + gz * nr
+    jn = 2.0 * ((uw - uf) * nr + (vw - vf) * nz) * gn
+    jt = 2.0 * (-(uw - uf) * nz + (vw - vf) * nr) * gt
+    return (jn * nr * nr + jt * nz * nz, (jn - jt) * nr * nz, (jn - jt) * nr * nz,
+            jn * nz * nz + jt * nr * nr, -dxr * gr, -dxr * gz, -dz * gr, -dz * gz)

@@ -53,12 +53,36 @@ def test_wall_stops_an_elastic_column_with_the_acoustic_traction():
     assert abs(float(v[near, 1].mean())) < 0.01 * v0
 
 
-@pytest.mark.xfail(strict=True, reason="known limit (docs/results.md, 'Who stops the "
-                   "projectile'): crushed HJC concrete compacts 15 % at 0.8 GPa, so the kernel "
-                   "barrier of fixed wall particles is passed before the pressure builds; the "
-                   "penetration runs rely on the penalty backstop there")
 def test_wall_alone_keeps_hjc_concrete_out_at_670():
-    """The paper's HJC concrete at 670 m/s, the wall particles alone: no particle centre may
-    cross the wall's surface z = 0 (measured: the lowest centre reaches -5.5 dx)."""
+    """The paper's HJC concrete at 670 m/s (about 5 GPa behind the reflected shock), the wall
+    particles alone: no particle centre may cross the wall's surface z = 0. (With the
+    normal-only wall pair of earlier versions the unbalanced hoop force drove particles next to
+    the axis sideways at 300-700 m/s and through the wall, the lowest centre 5.5 dx inside it;
+    the planar column was held. Now the lowest centre stays about 0.35 dx above the wall.)"""
     _, _, zmin = _strike(song_cai_2003(), 670.0, 0.8 * H / C_L)
     assert zmin > 0.0
+
+
+def test_wall_row_balances_the_hoop_force():
+    """A compressed elastic column at rest on the wall (uniform pressure p = 3.2 GPa, confined,
+    axisymmetric): a uniform stress is an equilibrium, so the radial force on each ring is a
+    discretisation error. The rings next to the wall must balance their hoop force
+    p / (rho r) as the bulk does: the radial acceleration of each ring of the wall row at most a
+    tenth of it (an error of that size at the nose is a tenth of the flow-diverting force;
+    measured: 3-7 % with the free-slip image, 14-17 % with the normal-only wall pair of earlier
+    versions, whose missing radial balance pushed the row outwards)."""
+    mat = paper_elastic()
+    parts = block(W, 20 * DX, DX, mat)
+    parts.rho[:] *= 1.2
+    parts.m[:] *= 1.2
+    num = SPHNumerics(viscosity_switch="cullen_dehnen", smoothing="density", wall_viscosity=0.0)
+    tgt = Target(parts, mat, numerics=num, boundary=Boundary(outer="confined"),
+                 wall=flat_wall(W, DX))
+    tgt.step()                       # the first step sets the stress from the density
+    t1, v1 = tgt.t, tgt.state.v.copy()
+    tgt.step()
+    a_r = (tgt.state.v[:, 0] - v1[:, 0]) / (tgt.t - t1)
+    x, p, rho = tgt.state.x, tgt.state.p, tgt.state.rho
+    row = x[:, 1] < DX
+    hoop = p[row] / (rho[row] * x[row, 0])
+    assert np.all(np.abs(a_r[row]) < 0.1 * hoop)
