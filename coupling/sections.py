@@ -225,7 +225,9 @@ class NumericsSpec:
     printed); end_time [s] or ``"auto"``; contact_stiffness [-] (penalty factor kappa =
     (omega dt)^2 of the contact oscillator, coupling/contact.py); contact_damping [-] (its
     fraction of critical damping zeta; the energy it takes is booked as contact energy);
-    contact_thickness [-] (a particle's contact radius as a fraction of its spacing);
+    contact_thickness [-] (a particle's contact radius as a fraction of its spacing, at most
+    one half: the particle's own half-spacing, the depth of the wall particles' first layer;
+    a larger radius would hold the target farther off than the wall does);
     friction [-] (Coulomb);
     friction_v_reg [m/s] or ``"auto"`` (the slip speed below which the Coulomb friction is
     regularised, ``F_t = -friction F_n v_t / sqrt(v_t^2 + v_reg^2)``; auto:
@@ -254,7 +256,7 @@ class NumericsSpec:
     end_time: float | str = _key(AUTO, dim="time", lo=0.0, hi=10.0, lo_open=True, auto=True)
     contact_stiffness: float = _key(0.2, lo=0.0, hi=1.0, lo_open=True)
     contact_damping: float = _key(0.5, lo=0.0, hi=1.0)
-    contact_thickness: float = _key(0.25, lo=0.0, hi=1.0, lo_open=True)
+    contact_thickness: float = _key(0.25, lo=0.0, hi=0.5, lo_open=True)
     wall: str = _key(AUTO, kind="choice", choices=(AUTO, "penalty", "particles"))
     wall_viscosity: float = _key(0.0, lo=0.0, hi=1.0)
     smoothing: str = _key("density", kind="choice", choices=("area", "density"))

@@ -47,7 +47,10 @@ DT_COLLAPSE = 1e-3
 #: the striking velocity: a projectile at rest in the target can creep on at a few tenths of a
 #: percent of v0 (measured: 0.1-0.2 m/s over 3 ms of simulated time at 60 m/s, 3 mm, with the
 #: wall particles), and the depth it would still gain from 0.5 % of v0 is of order 2.5e-5 of
-#: the whole path (v^2 / 2a against v0^2 / 2a) [-]
+#: the whole path (v^2 / 2a against v0^2 / 2a). The velocity is taken relative to the
+#: target's centre of mass: a small unsupported target recoils (60 m/s into the 4 kg target of
+#: tests/coupling/test_simulation.py leaves both moving at about 0.6-0.9 m/s, the projectile
+#: coasting in its crater with no contact force) [-]
 REST_FRACTION = 0.005
 
 #: with a deformable body the step may grow by at most this factor from one step to the next.
@@ -353,6 +356,8 @@ class Simulation:
             return "perforated", (f"the projectile left the slab at {vel:.1f} m/s (tail "
                                   f"{(tail - t.thickness) / mm:.1f} mm past the rear face, "
                                   f"untouched for {(self.t - self.t_touched) * 1e6:.0f} us)")
+        st = self.target.state
+        vel -= float(np.dot(st.m, st.v[:, 1])) / float(np.sum(st.m))   # relative to the target
         if vel <= REST_FRACTION * self.v0:
             if vel < -0.05 * self.v0 or depth < 0.0:
                 return "rebounded", f"the projectile rebounded at {vel:.1f} m/s"

@@ -271,29 +271,31 @@ def _spacing_rows(dxs, end_time, at_time):
 
 
 def _check_spacing(rows):
-    """Every run clean; the velocity loss at ``at_time`` positive and falling as dx shrinks
-    (the 4 mm contact radius is fatter). Returns the losses [m/s]."""
+    """Every run clean; the velocity loss at ``at_time`` positive and, over the spacings with
+    the wall particles (3 mm and finer; 4 mm is the penalty contact alone, another contact
+    model), falling as dx shrinks. Returns the losses [m/s]."""
     for r in rows:
         assert r["status"] == "end_time", r["message"]
         assert r["max_inside_per_step"] == 0
         assert r["energy_error"] < ENERGY_LIMIT
     loss = [670.0 - r["velocity_at_m_s"] for r in rows]
     assert all(x > 0.0 for x in loss)
-    assert all(b < a for a, b in zip(loss, loss[1:])), loss
+    wall = [x for x, r in zip(loss, rows) if r["wall"] == "particles"]
+    assert len(wall) >= 2 and all(b < a for a, b in zip(wall, wall[1:])), loss
     return loss
 
 
 #: regression pin: velocity loss [m/s] at 20 us of the 670 m/s shot at 4, 3, 2 mm, measured
-#: 6.90, 5.90, 5.79 (17 Dec 2026, the numerics issue's defaults: penalty contact at 4 mm, wall
-#: particles at 3 and 2 mm; ``_spacing_rows((0.004, 0.003, 0.002), 2e-5, 2e-5)``; 12.92,
-#: 11.42, 8.67 with the earlier defaults)
-SPACING_LOSS_PIN = (6.90, 5.90, 5.79)
+#: 6.90, 7.45, 6.18 (17 Dec 2026, the free-slip wall image: penalty contact at 4 mm, wall
+#: particles at 3 and 2 mm; ``_spacing_rows((0.004, 0.003, 0.002), 2e-5, 2e-5)``; 6.90, 5.90,
+#: 5.79 with the normal-only wall pair; 12.92, 11.42, 8.67 with the earlier defaults)
+SPACING_LOSS_PIN = (6.90, 7.45, 6.18)
 
 
 def test_spacing_early_deceleration_regression_pin_fast():
-    """4, 3, 2 mm, the first 20 us: this pins the measured losses to 3 % each (their changes,
-    1.0 then 0.1 m/s, shrink with the wall particles; with the earlier defaults they grew, 1.5
-    then 2.8 m/s)."""
+    """4, 3, 2 mm, the first 20 us: this pins the measured losses to 3 % each (4 mm, the
+    penalty contact alone, 6.90 m/s; the wall particles with the free-slip image since 17 Dec
+    2026, 7.45 and 6.18 m/s at 3 and 2 mm; with the normal-only wall pair 5.90 and 5.79)."""
     rows = _spacing_rows((0.004, 0.003, 0.002), 2e-5, 2e-5)
     loss = _check_spacing(rows)
     for got, pin in zip(loss, SPACING_LOSS_PIN):
