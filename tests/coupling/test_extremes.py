@@ -97,7 +97,7 @@ LOW_100_RATIO_PIN = 2.6666
 
 def test_low_velocity_100_regression_pin_fast():
     """100 m/s, 4 mm, auto-sized target, full shot. Forrestal's small-velocity limit is an
-    extension of his law, not data, and the code goes 2.7x deeper at 4 mm (1.7x at 2 mm with
+    extension of his law, not data, and the code goes 2.7x deeper at 4 mm (1.6x at 2 mm with
     the wall particles; docs/results.md): this pins today's ratio to 2 %, besides the physical
     checks (stops, nothing inside, energy)."""
     row = run_case({"impact.velocity": 100.0, "target.dx": 0.004})
@@ -105,12 +105,13 @@ def test_low_velocity_100_regression_pin_fast():
 
 
 #: regression pins: depth / Forrestal's small-velocity limit at 50 and 100 m/s, 4 and 2 mm,
-#: end time 3 ms, measured 3.1605 / 2.1140 (50 m/s) and 2.6666 / 1.7165 (100 m/s) (17 Dec 2026,
-#: the numerics defaults: penalty contact alone at 4 mm, wall particles at 2 mm;
+#: end time 3 ms, measured 3.1605 / 1.9860 (50 m/s) and 2.6666 / 1.6184 (100 m/s) (17 Dec 2026,
+#: the numerics defaults: penalty contact alone at 4 mm, wall particles with the free-slip
+#: image at 2 mm; 2.1140 and 1.7165 at 2 mm with the normal-only wall pair;
 #: ``run_case({"impact.velocity": v, "target.dx": dx, "numerics.end_time": 3e-3})``). The
 #: earlier band [1, 3] was sized to the gap, not to a reference (the numerics issue, item 7).
-LOW_FULL_RATIO_PINS = {(50.0, 0.004): 3.1605, (50.0, 0.002): 2.1140,
-                       (100.0, 0.004): 2.6666, (100.0, 0.002): 1.7165}
+LOW_FULL_RATIO_PINS = {(50.0, 0.004): 3.1605, (50.0, 0.002): 1.9860,
+                       (100.0, 0.004): 2.6666, (100.0, 0.002): 1.6184}
 
 
 @pytest.mark.slow
