@@ -113,3 +113,17 @@ def kernel_moments(x, area, hh, idx, cnt):
         grad[i, 1] = gz
         hoop[i] = hp
     return s0, grad, hoop
+
+
+@njit(cache=True, inline="always")
+def grad_pair(dxr, dz, h, scale):
+    """``scale`` times the kernel gradient grad_i W_ij of eq. (6) for the pair separation
+    x_i - x_j = (dxr, dz) [m], smoothing length h [m]: (inside, g_r, g_z) with g in
+    [scale / m^3]; inside False (and g = 0) outside the support 2h and at zero distance."""
+    d2 = dxr * dxr + dz * dz
+    if d2 >= 4.0 * h * h or d2 <= 0.0:
+        return False, 0.0, 0.0
+    d = math.sqrt(d2)
+    dwv = scale * dw_cubic(d, h) / d
+    return True, dwv * dxr, dwv * dz
+

@@ -67,7 +67,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernel import dw_cubic, w_cubic
+from .kernel import dw_cubic, grad_pair, w_cubic
 from .wall import pair_active, wall_grad_pair, wall_pair
 
 TWO_PI = 2.0 * math.pi
@@ -585,13 +585,9 @@ def _grad(dxr, dz, h, du, dv, aj):
     Returns (du/dr, du/dz, dv/dr, dv/dz, M_rr, M_rz, M_zr, M_zz) with
     M_ab = A_j (x_j - x_i)_a (grad_i W)_b (x_j - x_i = -(dxr, dz)).
     """
-    d2 = dxr * dxr + dz * dz
-    if d2 >= 4.0 * h * h or d2 <= 0.0:
+    inside, gr, gz = grad_pair(dxr, dz, h, aj)
+    if not inside:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    d = math.sqrt(d2)
-    dwv = aj * dw_cubic(d, h) / d
-    gr = dwv * dxr
-    gz = dwv * dz
     return (du * gr, du * gz, dv * gr, dv * gz,
             -dxr * gr, -dxr * gz, -dz * gr, -dz * gz)
 

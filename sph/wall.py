@@ -51,7 +51,7 @@ import math
 
 from numba import njit
 
-from .kernel import dw_cubic
+from .kernel import grad_pair
 
 TWO_PI = 2.0 * math.pi
 
@@ -80,13 +80,10 @@ def wall_pair(dxr, dz, h, uf, vf, uw, vw, nr, nz, p0, p1, p2, p3, wsum, a_eta, r
     c_l, c_q, eps eqs. (8)-(9).
     Returns (a_r, a_z [m/s^2], de [W/kg], |mu| [m/s]).
     """
-    d2 = dxr * dxr + dz * dz
-    if d2 >= 4.0 * h * h or d2 <= 0.0:
+    inside, gr, gz = grad_pair(dxr, dz, h, a_eta)
+    if not inside:
         return 0.0, 0.0, 0.0, 0.0
-    d = math.sqrt(d2)
-    dwv = a_eta * dw_cubic(d, h) / d
-    gr = dwv * dxr
-    gz = dwv * dz
+    d2 = dxr * dxr + dz * dz
     gn = gr * nr + gz * nz
     gt = -gr * nz + gz * nr
     s_nn = nr * (p0 * nr + p1 * nz) + nz * (p2 * nr + p3 * nz)
@@ -118,13 +115,9 @@ def wall_grad_pair(dxr, dz, h, uf, vf, uw, vw, nr, nz, aj):
     A_w om / w_f [m^2]. Returns (du/dr, du/dz, dv/dr, dv/dz [1/s], M_rr, M_rz, M_zr, M_zz [-]),
     M_ab = aj (x_w - x_f)_a (grad_f W)_b (the wall completes the support of the correction).
     """
-    d2 = dxr * dxr + dz * dz
-    if d2 >= 4.0 * h * h or d2 <= 0.0:
+    inside, gr, gz = grad_pair(dxr, dz, h, aj)
+    if not inside:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    d = math.sqrt(d2)
-    dwv = aj * dw_cubic(d, h) / d
-    gr = dwv * dxr
-    gz = dwv * dz
     gn = gr * nr + gz * nz
     gt = -gr * nz + gz * nr
     jn = 2.0 * ((uw - uf) * nr + (vw - vf) * nz) * gn
