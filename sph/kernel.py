@@ -126,4 +126,3 @@ def grad_pair(dxr, dz, h, scale):
     d = math.sqrt(d2)
     dwv = scale * dw_cubic(d, h) / d
     return True, dwv * dxr, dwv * dz
-
