@@ -142,6 +142,7 @@ class Simulation:
             self.contact = self.target.attach(self.body, friction=n.friction)
         self.v0 = float(scene.impact.velocity)
         self.dx_min = float(np.min(self.target.state.dx0, initial=np.inf))  # finest spacing [m]
+        self.target_mass = float(np.sum(self.target.state.m))   # ring total [kg] (0: a wall)
         self.t = 0.0
         self.n_steps = 0
         self.status: str | None = None
@@ -356,8 +357,7 @@ class Simulation:
             return "perforated", (f"the projectile left the slab at {vel:.1f} m/s (tail "
                                   f"{(tail - t.thickness) / mm:.1f} mm past the rear face, "
                                   f"untouched for {(self.t - self.t_touched) * 1e6:.0f} us)")
-        st = self.target.state
-        vel -= float(np.dot(st.m, st.v[:, 1])) / float(np.sum(st.m))   # relative to the target
+        vel -= float(self.target.momentum()[1]) / self.target_mass     # relative to the target
         if vel <= REST_FRACTION * self.v0:
             if vel < -0.05 * self.v0 or depth < 0.0:
                 return "rebounded", f"the projectile rebounded at {vel:.1f} m/s"
