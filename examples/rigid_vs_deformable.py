@@ -21,9 +21,10 @@ Question
     Every case uses the same 3 mm projectile mesh (``projectile.mesh_size = 0.003``, the
     particle spacing; the rigid body uses only its surface), so the comparison isolates the
     body model; 3 mm particles (``target.dx``, wall particles in the projectile with the
-    penalty backstop). Finer meshes do not survive the contact's loads at this spacing
-    (measured at 670 m/s: a tip element of the 2 mm mesh inverts at a depth of 83 mm, one of
-    the 1 mm mesh after 120 us; docs/results.md).
+    penalty backstop). Finer meshes did not survive the contact's loads at this spacing with
+    the normal-only wall pair (measured at 670 m/s: a tip element of the 2 mm mesh inverted at
+    a depth of 83 mm, one of the 1 mm mesh after 120 us; docs/results.md); not re-measured
+    with the free-slip wall.
 
 Command
     ``.venv/bin/python examples/rigid_vs_deformable.py --workers 1 [--dx 0.003]
