@@ -19,6 +19,8 @@ DX = 1e-3
 W = 8 * DX          # column radius [m]
 H = 40 * DX         # column length [m]
 C_L = 3831.0        # the paper's elastic longitudinal wave speed [m/s] (helpers.paper_elastic)
+#: the scenes' numerics, no wall viscosity (the wall alone must hold the column)
+NUMERICS = SPHNumerics(viscosity_switch="cullen_dehnen", smoothing="density", wall_viscosity=0.0)
 
 
 def _strike(mat, v0, t_end):
@@ -27,8 +29,7 @@ def _strike(mat, v0, t_end):
     parts = block(W, H, DX, mat)
     parts.v[:, 1] = -v0
     wall = flat_wall(W, DX)
-    num = SPHNumerics(viscosity_switch="cullen_dehnen", smoothing="density", wall_viscosity=0.0)
-    tgt = Target(parts, mat, numerics=num, boundary=Boundary(outer="confined"), wall=wall)
+    tgt = Target(parts, mat, numerics=NUMERICS, boundary=Boundary(outer="confined"), wall=wall)
     forces, zmin = [], np.inf
     while tgt.t < t_end:
         tgt.step()
@@ -75,8 +76,7 @@ def test_wall_row_balances_the_hoop_force():
     parts = block(W, 20 * DX, DX, mat)
     parts.rho[:] *= 1.2
     parts.m[:] *= 1.2
-    num = SPHNumerics(viscosity_switch="cullen_dehnen", smoothing="density", wall_viscosity=0.0)
-    tgt = Target(parts, mat, numerics=num, boundary=Boundary(outer="confined"),
+    tgt = Target(parts, mat, numerics=NUMERICS, boundary=Boundary(outer="confined"),
                  wall=flat_wall(W, DX))
     tgt.step()                       # the first step sets the stress from the density
     t1, v1 = tgt.t, tgt.state.v.copy()
