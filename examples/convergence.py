@@ -5,12 +5,17 @@ Question
     numerics) change with the finest particle spacing dx, on the graded lattice (the default,
     ``target.grading = "auto"``) and on the uniform one (``target.grading = 1``: the whole
     0.346 m x 0.596 m section at dx), and what does each spacing cost? Per run: particles, steps,
-    wall time, depth, the change against the finest run and the error against Forrestal's depth.
-    The figure is |error| against wall time (the Pareto front of the runs).
+    wall time, depth, the change against the finest run and the error against Forrestal's depth;
+    the Richardson limit of the three finest graded runs when their increments shrink, and the
+    time to answer (the cheapest run within 5 % of the converged depth: that limit, or the
+    finest run when there is none). The figure is |error| against wall time, against
+    Forrestal and against the converged depth (each with the Pareto front of the runs).
 
 Command
     ``.venv/bin/python examples/convergence.py [--workers 2]``
-    (``--smoke``: 4 and 5 mm, 50 us, a few seconds, in a temporary directory).
+    (``--smoke``: 4 and 5 mm, 50 us, a few seconds, in a temporary directory;
+    ``--plot-only``: the table and figure from the finished cases, a lattice or sweep
+    directory that does not exist left out).
 
     The 2 and 1.5 mm graded runs are the 670 m/s cases of ``examples/paper_sweep.py``
     (``RUNS/paper_dx2/``, ``paper_dx1.5/``, which also write frames; frame output is a
@@ -108,8 +113,12 @@ def richardson(h: Sequence[float], d: Sequence[float]) -> tuple[float, float]:
         return (hc**p - hm**p) / (hm**p - hf**p) - ratio
 
     lo, hi = 0.1, 6.0
-    if not (ratio > 0 and g(lo) * g(hi) < 0):
+    if not ratio > 0:
         raise ValueError(f"depths {d} are not monotonic in the spacing: no convergence order")
+    if not g(lo) * g(hi) < 0:
+        raise ValueError(f"depths {d}: the increments do not shrink towards the fine end "
+                         f"(ratio {ratio:.2f} of the coarse to the fine increment): no order "
+                         f"in [{lo:g}, {hi:g}]")
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if g(lo) * g(mid) > 0 else (lo, mid)
@@ -125,43 +134,56 @@ def pareto(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return sorted(front, key=lambda r: r["wall"])
 
 
-def plot(rows: Sequence[dict[str, Any]], png: Path) -> Path:
-    """|error against Forrestal| [%] against wall time [s] (log), labelled by dx; the front."""
+def plot(rows: Sequence[dict[str, Any]], png: Path, reference: float,
+         reference_label: str) -> Path:
+    """Two panels against wall time [s] (log), labelled by dx, each with its Pareto front:
+    |error against Forrestal| [%] and |depth / ``reference`` - 1| [%], ``reference`` [m] the
+    converged depth (the Richardson limit, or the finest run when there is none, named by
+    ``reference_label``)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
-    lattices = list(dict.fromkeys(r["lattice"] for r in rows))
-    for lattice, marker in zip(lattices, "osD^"):
-        sel = [r for r in rows if r["lattice"] == lattice]
-        ax.plot([r["wall"] for r in sel], [100 * abs(r["error"]) for r in sel], marker,
-                ms=8, label=lattice if "lattice" in lattice or "target" in lattice
-                else f"{lattice} lattice")
-        walls = [r["wall"] for r in rows]
-        for r in sel:                                     # labels right, left at the far end
-            right = r["wall"] >= max(walls) / 1.5
-            ax.annotate(f"{r['dx'] * 1e3:g} mm", (r["wall"], 100 * abs(r["error"])),
-                        textcoords="offset points", xytext=(-6 if right else 6, 4),
-                        ha="right" if right else "left")
-    front = pareto(rows)
-    ax.plot([r["wall"] for r in front], [100 * abs(r["error"]) for r in front], "k--", lw=1,
-            label="Pareto front")
-    ax.axhline(15.0, color="r", lw=0.8, ls=":", label="15 % acceptance")
-    ax.axhline(10.0, color="g", lw=0.8, ls=":", label="10 % goal")
-    ax.set_xscale("log")
     from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
-    ax.xaxis.set_major_locator(FixedLocator([1, 3, 10, 30, 100, 300, 1000, 3000]))
-    ax.xaxis.set_major_formatter(ScalarFormatter())
-    ax.xaxis.set_minor_formatter(NullFormatter())
-    ax.set_xlabel("wall time, one thread [s]")
-    ax.set_ylabel("|depth error against Forrestal| [%]")
-    ax.set_title("Accuracy against cost: 670 m/s, rigid projectile, auto target "
-                 "(radius P = 0.346 m)", fontsize=10)
-    top = max(100 * abs(r["error"]) for r in rows) if rows else 1.0
-    ax.set_ylim(0.0, 1.15 * top)                          # room for the dx labels
-    ax.grid(alpha=0.3, which="both")
-    ax.legend()
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), layout="constrained")
+    lattices = list(dict.fromkeys(r["lattice"] for r in rows))
+    walls = [r["wall"] for r in rows]
+    panels = (("error", "|depth error against Forrestal| [%]"),
+              ("converged", f"|depth against {reference_label} - 1| [%]"))
+    for ax, (key, ylabel) in zip(axes, panels):
+        err = [{**r, "error": r["error"] if key == "error" else r["depth"] / reference - 1.0}
+               for r in rows]
+        for lattice, marker in zip(lattices, "osD^"):
+            sel = [r for r in err if r["lattice"] == lattice]
+            ax.plot([r["wall"] for r in sel], [100 * abs(r["error"]) for r in sel], marker,
+                    ms=8, label=lattice if "lattice" in lattice or "target" in lattice
+                    else f"{lattice} lattice")
+            for r in sel:                                 # labels right, left at the far end
+                right = r["wall"] >= max(walls) / 1.5
+                ax.annotate(f"{r['dx'] * 1e3:g} mm", (r["wall"], 100 * abs(r["error"])),
+                            textcoords="offset points", xytext=(-6 if right else 6, 4),
+                            ha="right" if right else "left")
+        front = pareto(err)
+        ax.plot([r["wall"] for r in front], [100 * abs(r["error"]) for r in front], "k--",
+                lw=1, label="Pareto front")
+        if key == "error":
+            ax.axhline(15.0, color="r", lw=0.8, ls=":", label="15 % acceptance")
+            ax.axhline(10.0, color="g", lw=0.8, ls=":", label="10 % goal")
+        else:
+            ax.axhline(5.0, color="g", lw=0.8, ls=":", label="5 % (time to answer)")
+        ax.set_xscale("log")
+        ax.xaxis.set_major_locator(FixedLocator([1, 3, 10, 30, 100, 300, 1000, 3000]))
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("wall time, one thread [s]")
+        ax.set_ylabel(ylabel)
+        top = max(100 * abs(r["error"]) for r in err) if err else 1.0
+        ax.set_ylim(0.0, 1.15 * top)                      # room for the dx labels
+        ax.grid(alpha=0.3, which="both")
+        ax.legend()
+    fig.suptitle("Accuracy against cost: 670 m/s, rigid projectile, auto target "
+                 f"(radius P = 0.346 m); converged depth {reference * 1e3:.1f} mm "
+                 f"({reference_label})", fontsize=10)
     return save_figure(fig, png, dpi=120)
 
 
@@ -183,13 +205,16 @@ def main(argv: list[str] | None = None) -> int:
         dirs = {"graded": [RUNS / "conv_graded", sweep_dir(0.002), sweep_dir(0.0015)],
                 "uniform": [RUNS / "conv_uniform"]}
         figures = args.figures
-    rows = table(dirs)
+    dirs = {k: [d for d in v if Path(d).is_dir()] for k, v in dirs.items()}
+    rows = table({k: v for k, v in dirs.items() if v})
     print(markdown(rows))
     graded = [r for r in rows if r["lattice"] == "graded"]
     if len(graded) >= 2:
         a, b = graded[0], graded[1]
         print(f"change between the two finest graded spacings ({b['dx'] * 1e3:g} -> "
               f"{a['dx'] * 1e3:g} mm): {100 * (a['depth'] / b['depth'] - 1):+.1f} %")
+    reference = graded[0]["depth"]
+    reference_label = f"the {graded[0]['dx'] * 1e3:g} mm run"
     if len(graded) >= 3:
         three = graded[:3]
         try:
@@ -202,9 +227,16 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 print(f"Richardson through {spacings} mm: order {p:.2f}, limit {d0 * 1e3:.1f} mm "
                       f"({100 * (d0 / three[0]['reference'] - 1):+.1f} % against Forrestal)")
+                reference, reference_label = d0, f"the Richardson limit (order {p:.2f})"
         except ValueError as exc:
             print(f"no Richardson estimate: {exc}")
-    print(plot(rows, figures / "pareto_670.png"))
+    within = [r for r in rows if abs(r["depth"] / reference - 1.0) <= 0.05]
+    if within:
+        best = min(within, key=lambda r: r["wall"])
+        print(f"time to answer (the cheapest run within 5 % of {reference_label}, "
+              f"{reference * 1e3:.1f} mm): {best['lattice']} {best['dx'] * 1e3:g} mm, "
+              f"{best['wall']:.0f} s ({100 * (best['depth'] / reference - 1):+.1f} %)")
+    print(plot(rows, figures / "pareto_670.png", reference, reference_label))
     print(f"{time.perf_counter() - t0:.1f} s; {note0} at the start, {machine_note()} at the end")
     return 0
 

@@ -219,8 +219,11 @@ def test_richardson_recovers_order_and_limit():
     p, d0 = convergence.richardson(h, 0.35 - 40.0 * h**1.7)
     assert p == pytest.approx(1.7, abs=1e-6)
     assert d0 == pytest.approx(0.35, abs=1e-9)
-    with pytest.raises(ValueError):
-        convergence.richardson(h, [0.3, 0.32, 0.31])          # not monotonic
+    with pytest.raises(ValueError, match="not monotonic"):
+        convergence.richardson(h, [0.3, 0.32, 0.31])
+    # monotonic, but the fine increment is the larger one (the 670 m/s runs at 1, 1.5, 2 mm)
+    with pytest.raises(ValueError, match="do not shrink"):
+        convergence.richardson([0.001, 0.0015, 0.002], [0.3165, 0.3127, 0.3116])
 
 
 # --------------------------------------------------------------------------------------------
