@@ -1,8 +1,13 @@
 """Node-to-particle penalty contact between the projectile surface and the SPH particles.
 
 The projectile's contact surface is a polyline of segments in the (r, z) half-plane (``fem.Surface``);
-each SPH particle is a disc of contact radius ``rc_i`` (``thickness`` = 0.25 of its current
-spacing by default, :class:`ContactParams`). A particle whose
+each SPH particle is a disc of contact radius ``rc_i = thickness dx0_i`` (``thickness`` = 0.25
+by default, :class:`ContactParams`; dx0_i the particle's initial lattice spacing). The radius
+is fixed, so the spring is conservative: a radius that followed the particle's current spacing
+sqrt(m / (rho 2 pi r)) grew and shrank while the spring was loaded (the ring's section shrinks
+as it moves out in r, and swells as it unloads), and that pumped energy in that no force had
+done work for (measured at 670 m/s: 1.9 % of the projectile's kinetic energy at 3 mm, more than
+the damping took; docs/results.md, "The backstop's own energy"). A particle whose
 disc overlaps the surface, or whose centre has crossed it, is pushed out along the line joining it to
 the closest point ``c`` of the surface:
 
@@ -188,24 +193,6 @@ def contact_loop(px, pv, pm, prc, cand, sx, sv, seg, nrm, smass, rigid_mass,
     return power, n_active, n_inside, max_gap
 
 
-@njit(cache=True)
-def contact_radius(x, m, rho, axisymmetric, fraction=0.5):
-    """Contact radius of each particle: ``fraction`` of its current spacing sqrt(A_i) [m].
-
-    A_i = m_i / (rho_i 2 pi r_i) in axisymmetric geometry (ring mass), m_i / rho_i in planar.
-    x (N, 2), m (N,), rho (N,) -> (N,).
-    """
-    n = x.shape[0]
-    out = np.empty(n)
-    for i in range(n):
-        if axisymmetric:
-            area = m[i] / (rho[i] * 2.0 * np.pi * max(x[i, 0], 1e-300))
-        else:
-            area = m[i] / rho[i]
-        out[i] = fraction * np.sqrt(area)
-    return out
-
-
 @dataclass(frozen=True)
 class ContactParams:
     """Contact settings.
@@ -215,8 +202,8 @@ class ContactParams:
     zeta: fraction of critical damping of the contact oscillator [-].
     friction: Coulomb coefficient [-] (0: frictionless).
     v_reg: slip velocity below which friction is regularised [m/s].
-    thickness: contact radius of a particle as a fraction of its current spacing [-]; 0.5 makes
-        the particle's square of material touch the surface; smaller values make the
+    thickness: contact radius of a particle as a fraction of its initial spacing dx0 [-]; 0.5
+        makes the particle's square of material touch the surface; smaller values make the
         effective projectile less fat at coarse spacings (see docs/results.md).
     travel: the projectile may cross at most this fraction of the finest spacing per step [-]
         (:meth:`Contact.stable_dt`).
@@ -233,13 +220,14 @@ class ContactParams:
 class Contact:
     """Penalty contact between one body surface and the SPH particles (see module docstring).
 
-    ``forces(x, v, m, rho, surface, dt, rigid_mass)`` returns a :class:`ContactResult`; the caller applies
-    ``f_particles`` to the target and ``f_nodes`` to the body before both advance by the same ``dt``.
+    ``forces(x, v, m, spacing, surface, dt, rigid_mass)`` returns a :class:`ContactResult`; the
+    caller applies ``f_particles`` to the target and ``f_nodes`` to the body before both advance
+    by the same ``dt``. The particle masses are ring masses in axisymmetric geometry (per unit
+    length in planar); the law itself does not depend on the geometry.
     """
 
-    def __init__(self, params: ContactParams = ContactParams(), axisymmetric: bool = True):
+    def __init__(self, params: ContactParams = ContactParams()):
         self.params = params
-        self.axisymmetric = axisymmetric
 
     def stable_dt(self, surface, dx_min: float) -> float:
         """The contact's step limit [s]: the projectile may cross at most ``travel`` (0.125, half
@@ -276,16 +264,17 @@ class Contact:
         mask = (x[:, 0] >= lo[0]) & (x[:, 0] <= hi[0]) & (x[:, 1] >= lo[1]) & (x[:, 1] <= hi[1])
         return np.flatnonzero(mask).astype(np.int64)
 
-    def forces(self, x: np.ndarray, v: np.ndarray, m: np.ndarray, rho: np.ndarray, surface,
+    def forces(self, x: np.ndarray, v: np.ndarray, m: np.ndarray, spacing: np.ndarray, surface,
                dt: float, rigid_mass: float = 0.0) -> ContactResult:
         """Contact forces for one step.
 
         x, v (N, 2) particle positions [m] and velocities [m/s]; m (N,) ring masses [kg];
-        rho (N,) densities [kg/m^3]; surface: ``fem.Surface``; dt: the step [s];
+        spacing (N,) the particles' initial lattice spacings dx0 [m] (the contact radius is
+        ``thickness * spacing``); surface: ``fem.Surface``; dt: the step [s];
         rigid_mass: total body mass for a rigid body [kg], 0 for a deformable one.
         """
         p = self.params
-        rc = contact_radius(x, m, rho, self.axisymmetric, p.thickness)
+        rc = p.thickness * np.asarray(spacing, dtype=np.float64)
         cand = self.candidates(x, rc, surface, dt)
         fp = np.zeros_like(x)
         fs = np.zeros_like(surface.x)

@@ -195,9 +195,10 @@ class WallContact:
         """No limit of its own [s]: the constraint is exact at any step."""
         return math.inf
 
-    def forces(self, x, v, m, rho, surface, dt: float, rigid_mass: float = 0.0) -> ContactResult:
+    def forces(self, x, v, m, spacing, surface, dt: float,
+               rigid_mass: float = 0.0) -> ContactResult:
         """The wall's forces (n_surface, 2) [N] on the surface nodes for a step of ``dt`` [s]
-        (the particle arrays ``x, v, m, rho`` are the wall's empty ones; ``rigid_mass`` is
+        (the particle arrays ``x, v, m, spacing`` are the wall's empty ones; ``rigid_mass`` is
         unused: a rigid projectile is refused by the scene). The reaction, minus the sum of the
         axial forces, is booked in the wall for its :meth:`RigidWall.advance`."""
         zw, ms = self.wall.z_wall, surface.mass

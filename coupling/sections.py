@@ -225,9 +225,9 @@ class NumericsSpec:
     printed); end_time [s] or ``"auto"``; contact_stiffness [-] (penalty factor kappa =
     (omega dt)^2 of the contact oscillator, coupling/contact.py); contact_damping [-] (its
     fraction of critical damping zeta; the energy it takes is booked as contact energy);
-    contact_thickness [-] (a particle's contact radius as a fraction of its spacing, at most
-    one half: the particle's own half-spacing, the depth of the wall particles' first layer;
-    a larger radius would hold the target farther off than the wall does);
+    contact_thickness [-] (a particle's contact radius as a fraction of its initial spacing,
+    at most one half: the particle's own half-spacing, the depth of the wall particles' first
+    layer; a larger radius would hold the target farther off than the wall does);
     friction [-] (Coulomb);
     friction_v_reg [m/s] or ``"auto"`` (the slip speed below which the Coulomb friction is
     regularised, ``F_t = -friction F_n v_t / sqrt(v_t^2 + v_reg^2)``; auto:

@@ -9,7 +9,7 @@ above, and the same code serving the rigid and the elastic body.
 import numpy as np
 import pytest
 
-from coupling.contact import Contact, ContactParams, contact_radius, inside_body
+from coupling.contact import Contact, ContactParams, inside_body
 from fem import make_body
 from meshes import forrestal_1996, mesh_projectile
 
@@ -20,14 +20,14 @@ def mesh():
 
 
 def _cloud(dx, r_max, z0, z1):
-    """Square lattice of particle centres (r, z) with ring masses of concrete (2440 kg/m^3)."""
+    """Square lattice of particle centres (r, z) with ring masses of concrete (2440 kg/m^3):
+    (x (N, 2) [m], m (N,) [kg], spacing (N,) [m])."""
     r = np.arange(dx / 2, r_max, dx)
     z = np.arange(z0 + dx / 2, z1, dx)
     rr, zz = np.meshgrid(r, z)
     x = np.column_stack([rr.ravel(), zz.ravel()])
-    rho = np.full(len(x), 2440.0)
-    m = rho * 2 * np.pi * x[:, 0] * dx * dx
-    return x, m, rho
+    m = 2440.0 * 2 * np.pi * x[:, 0] * dx * dx
+    return x, m, np.full(len(x), dx)
 
 
 def test_inside_body_matches_geometry(mesh):
@@ -53,13 +53,12 @@ def test_single_particle_force_is_normal_and_balanced(mesh):
     dx = 1e-3
     # one particle just beside the shank, overlapping it by a quarter spacing
     x = np.array([[0.00645 + 0.25 * dx, -0.05]])
-    rho = np.array([2440.0])
-    m = rho * 2 * np.pi * x[:, 0] * dx * dx
+    m = 2440.0 * 2 * np.pi * x[:, 0] * dx * dx
+    spacing = np.array([dx])
     v = np.zeros_like(x)
     c = Contact(ContactParams(kappa=0.2, zeta=0.0, thickness=0.5))
-    res = c.forces(x, v, m, rho, s, dt=1e-7, rigid_mass=body.total_mass)
-    rc = contact_radius(x, m, rho, True)[0]
-    assert rc == pytest.approx(0.5 * dx, rel=1e-12)
+    res = c.forces(x, v, m, spacing, s, dt=1e-7, rigid_mass=body.total_mass)
+    rc = 0.5 * dx
     mu = m[0] * body.total_mass / (m[0] + body.total_mass)
     expected = 0.2 * mu / 1e-14 * (rc - 0.25 * dx)
     assert res.n_active == 1
@@ -67,11 +66,11 @@ def test_single_particle_force_is_normal_and_balanced(mesh):
     assert abs(res.f_particles[0, 1]) < 1e-9 * expected                # no axial part on the shank
     np.testing.assert_allclose(res.f_nodes.sum(axis=0), -res.f_particles.sum(axis=0), rtol=1e-14)
     # far away: nothing
-    res = c.forces(x + [0.01, 0.0], v, m, rho, s, dt=1e-7, rigid_mass=body.total_mass)
+    res = c.forces(x + [0.01, 0.0], v, m, spacing, s, dt=1e-7, rigid_mass=body.total_mass)
     assert res.n_active == 0 and not res.f_particles.any()
 
 
-def _fly(body, x, m, rho, v_rel, n_steps, dt, kappa=0.2):
+def _fly(body, x, m, spacing, v_rel, n_steps, dt, kappa=0.2):
     """Free particles at rest hit by the body moving at v_rel; leapfrog with contact only.
 
     Returns (largest per-step relative momentum change, particles inside at the end, max inside
@@ -85,7 +84,7 @@ def _fly(body, x, m, rho, v_rel, n_steps, dt, kappa=0.2):
     rigid_mass = body.total_mass if body.model == "rigid" else 0.0
     for _ in range(n_steps):
         p_before = body.axial_momentum() + (m * v[:, 1]).sum()
-        res = contact.forces(x, v, m, rho, body.surface(), dt, rigid_mass)
+        res = contact.forces(x, v, m, spacing, body.surface(), dt, rigid_mass)
         body.advance(res.f_nodes, dt)
         v += dt * res.f_particles / m[:, None]
         x += dt * v
@@ -103,13 +102,13 @@ def _fly(body, x, m, rho, v_rel, n_steps, dt, kappa=0.2):
 def test_high_speed_no_penetration_and_momentum(mesh, model, speed):
     body = make_body(model, mesh, mass=0.064)
     dx = 1e-3
-    x, m, rho = _cloud(dx, 0.012, 0.0, 0.01)
+    x, m, spacing = _cloud(dx, 0.012, 0.0, 0.01)
     # the time step the SPH target would take at this spacing (cfl 0.3, h = 1.128 dx)
     dt = 0.3 * 1.128 * dx / (3831.0 + speed)
     if model == "elastic":
         dt = min(dt, body.stable_dt())
     n_steps = int(0.006 / (speed * dt))  # 6 mm of travel into the cloud
-    worst, inside_end, max_inside = _fly(body, x, m, rho, speed, n_steps, dt)
+    worst, inside_end, max_inside = _fly(body, x, m, spacing, speed, n_steps, dt)
     assert worst < 1e-12
     assert inside_end == 0
     assert max_inside == 0
@@ -129,20 +128,23 @@ def _restitution_schwager_poschel(zeta):
 def test_contact_damping_sets_the_restitution_of_one_bounce(mesh, zeta):
     """``numerics.contact_damping`` is the contact oscillator's zeta: one particle bouncing off
     the shank of a resting rigid body leaves with the restitution of the linear spring-dashpot
-    that cannot pull (elastic for zeta = 0, no energy booked). kappa = 0.01 puts about 30 steps
-    in the contact, so leapfrog's error is O((omega dt)^2) = 1e-2; the band is 2 %."""
+    that cannot pull (elastic for zeta = 0, no energy booked). kappa = 0.0025 puts about 60
+    steps in the contact: leapfrog's error is O((omega dt)^2) = 2.5e-3 without damping, and
+    first order with it, since the dashpot acts on the velocity half a step old (the same
+    one-dimensional map gives -1.2 % at zeta = 0.5 and omega dt = 0.05, -2.4 % at 0.1); the
+    band is 2 %."""
     body = make_body("rigid", mesh, mass=1e6)       # a wall: the reduced mass is the particle's
     body.place(z_tip=0.0, velocity=0.0)
     s = body.surface()
     dx, dt, v_in = 1e-3, 1e-8, 5.0
     x = np.array([[0.00645 + 0.5 * dx + 0.5 * v_in * dt, -0.05]])
-    rho = np.array([2440.0])
-    m = rho * 2 * np.pi * x[:, 0] * dx * dx
+    m = 2440.0 * 2 * np.pi * x[:, 0] * dx * dx
+    spacing = np.array([dx])
     v = np.array([[-v_in, 0.0]])
-    c = Contact(ContactParams(kappa=0.01, zeta=zeta, thickness=0.5))
+    c = Contact(ContactParams(kappa=0.0025, zeta=zeta, thickness=0.5))
     work = 0.0
     for _ in range(400):
-        res = c.forces(x, v, m, rho, s, dt=dt, rigid_mass=body.total_mass)
+        res = c.forces(x, v, m, spacing, s, dt=dt, rigid_mass=body.total_mass)
         v_old = v.copy()
         v = v + dt * res.f_particles / m[:, None]
         work += 0.5 * dt * float(np.sum(res.f_particles * (v_old + v)))
@@ -152,3 +154,36 @@ def test_contact_damping_sets_the_restitution_of_one_bounce(mesh, zeta):
     # the energy the contact took is the kinetic energy the particle lost
     lost = 0.5 * m[0] * (v_in ** 2 - v[0, 0] ** 2)
     assert -work == pytest.approx(lost, rel=1e-6, abs=1e-9 * 0.5 * m[0] * v_in ** 2)
+
+
+def test_a_loaded_spring_sliding_outwards_returns_its_energy(mesh):
+    """The contact radius is fixed by the particle's initial spacing, so the penalty spring is
+    conservative however the particle moves: one particle pressed onto the rear face of a
+    resting rigid body by g0 = 0.1 mm, sliding outwards along it at 50 m/s with no damping,
+    leaves with the normal kinetic energy 0.5 k g0^2 the spring held (leapfrog's error
+    O((omega dt)^2) = 1e-2 with kappa = 0.01; band 2 %) and its slip speed untouched. A radius
+    that followed the ring's current section sqrt(m / (rho 2 pi r)) shrank by 10 % over the
+    0.8 mm the particle slides from r = 3.6 mm while loaded, and the spring let go early (the
+    coupled 670 m/s shot: docs/results.md, "The backstop's own energy")."""
+    body = make_body("rigid", mesh, mass=1e6)       # a wall: the reduced mass is the particle's
+    body.place(z_tip=0.0, velocity=0.0)
+    s = body.surface()
+    z_rear = float(s.x[:, 1].min())
+    dx, dt, kappa, g0, v_t = 1e-3, 1e-6, 0.01, 1e-4, 50.0
+    x = np.array([[0.0036, z_rear - (0.5 * dx - g0)]])
+    m = 2440.0 * 2 * np.pi * x[:, 0] * dx * dx
+    v = np.array([[v_t, 0.0]])
+    c = Contact(ContactParams(kappa=kappa, zeta=0.0, thickness=0.5))
+    mu = m[0] * body.total_mass / (m[0] + body.total_mass)
+    stored = 0.5 * kappa * mu / dt**2 * g0**2
+    touched, r_last = 0, 0.0
+    for _ in range(40):
+        res = c.forces(x, v, m, np.array([dx]), s, dt=dt, rigid_mass=body.total_mass)
+        if res.n_active:
+            touched, r_last = touched + 1, float(x[0, 0])
+        v = v + dt * res.f_particles / m[:, None]
+        x = x + dt * v
+    assert 10 <= touched < 30                        # a quarter period (16 steps), then free
+    assert 0.0043 < r_last < 0.0062                  # slid 0.8 mm, short of the face's rim
+    assert v[0, 1] < 0.0 and abs(v[0, 0] - v_t) < 1e-9 * v_t
+    assert 0.5 * m[0] * v[0, 1] ** 2 == pytest.approx(stored, rel=0.02)

@@ -89,15 +89,16 @@ def _check_low(row, lo, hi):
 
 
 #: regression pin: depth / Forrestal's small-velocity limit at 100 m/s, 4 mm, measured
-#: 2.6666 (17 Dec 2026, the numerics defaults of the numerics issue: Cullen & Dehnen, h from
-#: the density, penalty contact at 4 mm; ``run_case({"impact.velocity": 100.0,
-#: "target.dx": 0.004})``; 2.0096 with the earlier defaults)
-LOW_100_RATIO_PIN = 2.6666
+#: 2.7852 (17 Dec 2026, the numerics defaults of the numerics issue: Cullen & Dehnen, h from
+#: the density, penalty contact at 4 mm with the contact radius fixed by the initial spacing;
+#: ``run_case({"impact.velocity": 100.0, "target.dx": 0.004})``; 2.6666 with the radius that
+#: followed the current spacing, 2.0096 with the earlier defaults)
+LOW_100_RATIO_PIN = 2.7852
 
 
 def test_low_velocity_100_regression_pin_fast():
     """100 m/s, 4 mm, auto-sized target, full shot. Forrestal's small-velocity limit is an
-    extension of his law, not data, and the code goes 2.7x deeper at 4 mm (1.6x at 2 mm with
+    extension of his law, not data, and the code goes 2.8x deeper at 4 mm (1.6x at 2 mm with
     the wall particles; docs/results.md): this pins today's ratio to 2 %, besides the physical
     checks (stops, nothing inside, energy)."""
     row = run_case({"impact.velocity": 100.0, "target.dx": 0.004})
@@ -105,13 +106,15 @@ def test_low_velocity_100_regression_pin_fast():
 
 
 #: regression pins: depth / Forrestal's small-velocity limit at 50 and 100 m/s, 4 and 2 mm,
-#: end time 3 ms, measured 3.1605 / 1.9860 (50 m/s) and 2.6666 / 1.6184 (100 m/s) (17 Dec 2026,
+#: end time 3 ms, measured 3.2748 / 2.0188 (50 m/s) and 2.7852 / 1.5741 (100 m/s) (17 Dec 2026,
 #: the numerics defaults: penalty contact alone at 4 mm, wall particles with the free-slip
-#: image at 2 mm; 2.1140 and 1.7165 at 2 mm with the normal-only wall pair;
-#: ``run_case({"impact.velocity": v, "target.dx": dx, "numerics.end_time": 3e-3})``). The
-#: earlier band [1, 3] was sized to the gap, not to a reference (the numerics issue, item 7).
-LOW_FULL_RATIO_PINS = {(50.0, 0.004): 3.1605, (50.0, 0.002): 1.9860,
-                       (100.0, 0.004): 2.6666, (100.0, 0.002): 1.6184}
+#: image at 2 mm, the contact radius fixed by the initial spacing; 3.1605 / 1.9860 and
+#: 2.6666 / 1.6184 with the radius that followed the current spacing; 2.1140 and 1.7165 at
+#: 2 mm with the normal-only wall pair; ``run_case({"impact.velocity": v, "target.dx": dx,
+#: "numerics.end_time": 3e-3})``). The earlier band [1, 3] was sized to the gap, not to a
+#: reference (the numerics issue, item 7).
+LOW_FULL_RATIO_PINS = {(50.0, 0.004): 3.2748, (50.0, 0.002): 2.0188,
+                       (100.0, 0.004): 2.7852, (100.0, 0.002): 1.5741}
 
 
 @pytest.mark.slow
@@ -287,16 +290,18 @@ def _check_spacing(rows):
 
 
 #: regression pin: velocity loss [m/s] at 20 us of the 670 m/s shot at 4, 3, 2 mm, measured
-#: 6.90, 7.45, 6.18 (17 Dec 2026, the free-slip wall image: penalty contact at 4 mm, wall
-#: particles at 3 and 2 mm; ``_spacing_rows((0.004, 0.003, 0.002), 2e-5, 2e-5)``; 6.90, 5.90,
-#: 5.79 with the normal-only wall pair; 12.92, 11.42, 8.67 with the earlier defaults)
-SPACING_LOSS_PIN = (6.90, 7.45, 6.18)
+#: 7.29, 7.56, 6.24 (17 Dec 2026, the free-slip wall image: penalty contact at 4 mm, wall
+#: particles at 3 and 2 mm, the contact radius fixed by the initial spacing;
+#: ``_spacing_rows((0.004, 0.003, 0.002), 2e-5, 2e-5)``; 6.90, 7.45, 6.18 with the radius that
+#: followed the current spacing; 6.90, 5.90, 5.79 with the normal-only wall pair; 12.92, 11.42,
+#: 8.67 with the earlier defaults)
+SPACING_LOSS_PIN = (7.29, 7.56, 6.24)
 
 
 def test_spacing_early_deceleration_regression_pin_fast():
     """4, 3, 2 mm, the first 20 us: this pins the measured losses to 3 % each (4 mm, the
-    penalty contact alone, 6.90 m/s; the wall particles with the free-slip image since 17 Dec
-    2026, 7.45 and 6.18 m/s at 3 and 2 mm; with the normal-only wall pair 5.90 and 5.79)."""
+    penalty contact alone, 7.29 m/s; the wall particles with the free-slip image since 17 Dec
+    2026, 7.56 and 6.24 m/s at 3 and 2 mm; with the normal-only wall pair 5.90 and 5.79)."""
     rows = _spacing_rows((0.004, 0.003, 0.002), 2e-5, 2e-5)
     loss = _check_spacing(rows)
     for got, pin in zip(loss, SPACING_LOSS_PIN):
@@ -364,10 +369,11 @@ def _check_perforation(row, sc, semi_depth):
 
 
 #: regression pin: this code's semi-infinite depth of the 670 m/s shot at 4 mm, CFL 0.3 [m],
-#: measured 0.4333 (17 Dec 2026, the numerics issue's defaults, penalty contact at 4 mm;
-#: ``simulate(load_scene("forrestal").with_dx(0.004))``; test_perforation_full recomputes
-#: it); 0.2599 with the earlier defaults
-SEMI_INFINITE_4MM_PIN = 0.4333
+#: measured 0.4091 (17 Dec 2026, the numerics issue's defaults, penalty contact at 4 mm with
+#: the contact radius fixed by the initial spacing; ``penetrate run forrestal --dx 0.004``;
+#: test_perforation_full recomputes it); 0.4333 with the radius that followed the current
+#: spacing, 0.2599 with the earlier defaults
+SEMI_INFINITE_4MM_PIN = 0.4091
 
 
 def test_perforation_thin_slab_regression_pin_fast():

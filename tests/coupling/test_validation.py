@@ -1,11 +1,11 @@
 """Full coupled shots against the Forrestal reference (docs/physics.md section 4).
 
-Coarse (dx = 3 mm, the coarsest spacing with wall particles: 4 mm falls back to the penalty
-contact and is for smoke tests only, +25 % at 670 m/s and 2.4x at 371 m/s) full-length runs
-stay in the default suite (about 20-60 s each); the slow tests run the default production
-spacing (2 mm). The checks: a coarse rigid shot at 670 m/s within 15 % of 0.346 m, depths
-increasing with velocity and within a factor 2 of Forrestal's curve, an elastic projectile at
-371 m/s within 5 % of the rigid one (at 2 mm).
+The default suite runs the 670 m/s shot at the production spacing (2 mm, about 2 min) against
+the acceptance band, and coarse shots (dx = 3 mm, the coarsest spacing with wall particles: 4 mm
+falls back to the penalty contact and is for smoke tests only) for the trend; the slow tests run
+the other shots at 2 mm. The checks: the rigid 670 m/s shot at 2 mm within 15 % of 0.346 m,
+coarse depths increasing with velocity and within a factor 2 of Forrestal's curve, an elastic
+projectile at 371 m/s within 5 % of the rigid one (at 2 mm).
 """
 
 import json
@@ -36,13 +36,13 @@ def coarse_371():
     return _shot(371.0)
 
 
-def test_coarse_rigid_670_within_15_percent(coarse_670):
-    """dx = 3 mm against Forrestal's 0.346 m. The band: the scatter of nominally equal shots
-    about his fit (about 10 %, docs/physics.md section 9) plus the converged model's own
-    offset from it (-6 %, the convergence study in docs/results.md, 1-2 mm); the 3 mm run
-    itself is not part of the band (it gave +0.1 %, which is the -6 % and a +6 % spacing
-    error together, so this test says nothing finer than 15 %)."""
-    s = coarse_670
+def test_production_rigid_670_within_15_percent():
+    """dx = 2 mm, the production spacing, against Forrestal's 0.346 m. The band is the
+    product's acceptance (README): the scatter of nominally equal shots about his fit (about
+    10 %, docs/physics.md section 9) and the model's own offset from it, which the 1 mm run
+    puts at about -8 % (docs/results.md). 2 mm is within 2 % of 1 mm; 3 mm, 2.15 spacings
+    across the projectile radius, is 7 % shallower than 2 mm and is not an accuracy check."""
+    s = _shot(670.0, dx=0.002)
     assert s["status"] == "stopped"
     assert s["reference_depth_m"] == pytest.approx(0.346, rel=0.005)
     assert s["penetration_depth_m"] == pytest.approx(0.346, rel=0.15)
