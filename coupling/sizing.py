@@ -162,7 +162,7 @@ def resolve(scene):
     if t.dx > scene.projectile.radius / WALL_MIN_PARTICLES and scene.numerics.wall == AUTO:
         log.warning("target.dx = %g m gives fewer than %g spacings across the projectile radius "
                     "%g m: no wall particles, the penalty contact alone (for smoke tests only: "
-                    "measured +25 %% at 670 m/s and 2.4x at 371 m/s with 4 mm, "
+                    "measured +18 %% at 670 m/s and 2.4x at 371 m/s with 4 mm, "
                     "docs/results.md)", t.dx, WALL_MIN_PARTICLES, scene.projectile.radius)
     elif t.dx > scene.projectile.radius / 3.0:
         log.warning("target.dx = %g m gives fewer than 3 particles across the projectile "
