@@ -10,9 +10,10 @@ velocity, the same model's tunnel-phase velocity decay (``tunnel_velocity``), wi
 printed and fitted to this code's own semi-infinite depth.
 
 A run that goes ``unstable`` fails every test here. Where no independent reference exists at
-these spacings (the depth at 4 mm is 0.75 of Forrestal's, README "Known limits"), a test is a
-*regression pin*: its name says so and its docstring gives the measured value and the command
-that measured it; a change of the numerics that moves the value must update the pin knowingly.
+these spacings (the depth at 4 mm is 1.18x Forrestal's at 670 m/s, README "Accuracy and
+cost"), a test is a *regression pin*: its name says so and its docstring gives the measured
+value and the command that measured it; a change of the numerics that moves the value must
+update the pin knowingly.
 """
 
 from __future__ import annotations
