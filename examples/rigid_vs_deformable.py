@@ -29,7 +29,7 @@ Question
 Command
     ``.venv/bin/python examples/rigid_vs_deformable.py --workers 1 [--dx 0.003]
     [--velocities 371,670,1126,1500,2000,2500]``; ``--plot-only`` redraws the table and figures
-    from the finished cases; ``--smoke``: 670 m/s at 4 mm, 50 us, the three models, in a
+    from the finished cases; ``--smoke``: 670 m/s at 3 mm, 50 us, the three models, in a
     temporary directory. ``... --erosion 1.5 [--erosion-velocities 1500]``: the rigid and the
     eroding elastoplastic body (:func:`run_erosion`, the penalty contact alone) into
     ``RUNS/rvd_dx<mm>_erosion<strain>/``, its table only.
@@ -601,7 +601,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.smoke:
         tmp = Path(tempfile.mkdtemp(prefix="rvd_smoke_"))
         out_dir, figures = tmp / "runs", tmp / "figures"
-        run(0.004, (670.0,), out_dir=out_dir, workers=1, overrides=SMOKE)
+        # 3 mm, the coarsest spacing with wall particles: at 4 mm (the penalty contact alone)
+        # the elastoplastic nose tip inverts within 50 us at 670 m/s (README, Known limits)
+        run(0.003, (670.0,), out_dir=out_dir, workers=1,
+            overrides={**SMOKE, "target.dx": 0.003})
         load_rows = forrestal_load(out_dir, 0.004, (670.0,), t_end=5e-5, overrides=SMOKE)
     else:
         out_dir, figures = sweep_dir(args.dx), args.figures
