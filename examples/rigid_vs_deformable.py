@@ -603,8 +603,7 @@ def main(argv: list[str] | None = None) -> int:
         out_dir, figures = tmp / "runs", tmp / "figures"
         # 3 mm, the coarsest spacing with wall particles: at 4 mm (the penalty contact alone)
         # the elastoplastic nose tip inverts within 50 us at 670 m/s (README, Known limits)
-        run(0.003, (670.0,), out_dir=out_dir, workers=1,
-            overrides={**SMOKE, "target.dx": 0.003})
+        run(0.003, (670.0,), out_dir=out_dir, workers=1, overrides=SMOKE)   # dx over SMOKE's
         load_rows = forrestal_load(out_dir, 0.004, (670.0,), t_end=5e-5, overrides=SMOKE)
     else:
         out_dir, figures = sweep_dir(args.dx), args.figures
