@@ -19,6 +19,12 @@ def mesh():
     return mesh_projectile(forrestal_1996(), size=1.5e-3)
 
 
+def _ring_mass(x, dx):
+    """Ring masses [kg] (N,) of concrete (2440 kg/m^3) rings of square section dx [m] at the
+    centres x (N, 2) [m]."""
+    return 2440.0 * 2 * np.pi * x[:, 0] * dx * dx
+
+
 def _cloud(dx, r_max, z0, z1):
     """Square lattice of particle centres (r, z) with ring masses of concrete (2440 kg/m^3):
     (x (N, 2) [m], m (N,) [kg], spacing (N,) [m])."""
@@ -26,7 +32,7 @@ def _cloud(dx, r_max, z0, z1):
     z = np.arange(z0 + dx / 2, z1, dx)
     rr, zz = np.meshgrid(r, z)
     x = np.column_stack([rr.ravel(), zz.ravel()])
-    m = 2440.0 * 2 * np.pi * x[:, 0] * dx * dx
+    m = _ring_mass(x, dx)
     return x, m, np.full(len(x), dx)
 
 
@@ -53,7 +59,7 @@ def test_single_particle_force_is_normal_and_balanced(mesh):
     dx = 1e-3
     # one particle just beside the shank, overlapping it by a quarter spacing
     x = np.array([[0.00645 + 0.25 * dx, -0.05]])
-    m = 2440.0 * 2 * np.pi * x[:, 0] * dx * dx
+    m = _ring_mass(x, dx)
     spacing = np.array([dx])
     v = np.zeros_like(x)
     c = Contact(ContactParams(kappa=0.2, zeta=0.0, thickness=0.5))
@@ -138,7 +144,7 @@ def test_contact_damping_sets_the_restitution_of_one_bounce(mesh, zeta):
     s = body.surface()
     dx, dt, v_in = 1e-3, 1e-8, 5.0
     x = np.array([[0.00645 + 0.5 * dx + 0.5 * v_in * dt, -0.05]])
-    m = 2440.0 * 2 * np.pi * x[:, 0] * dx * dx
+    m = _ring_mass(x, dx)
     spacing = np.array([dx])
     v = np.array([[-v_in, 0.0]])
     c = Contact(ContactParams(kappa=0.0025, zeta=zeta, thickness=0.5))
@@ -171,7 +177,7 @@ def test_a_loaded_spring_sliding_outwards_returns_its_energy(mesh):
     z_rear = float(s.x[:, 1].min())
     dx, dt, kappa, g0, v_t = 1e-3, 1e-6, 0.01, 1e-4, 50.0
     x = np.array([[0.0036, z_rear - (0.5 * dx - g0)]])
-    m = 2440.0 * 2 * np.pi * x[:, 0] * dx * dx
+    m = _ring_mass(x, dx)
     v = np.array([[v_t, 0.0]])
     c = Contact(ContactParams(kappa=kappa, zeta=0.0, thickness=0.5))
     mu = m[0] * body.total_mass / (m[0] + body.total_mass)
