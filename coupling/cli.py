@@ -116,9 +116,9 @@ def _add_scene_options(parser: argparse.ArgumentParser, each: str = "") -> None:
                         help=f"do not render final.png{each} at the end")
     parser.add_argument("--end-time", metavar="S",
                         help=f'simulated end time [s]{each} (e.g. 0.0015 or "1.5 ms") or "auto" '
-                             "(3 x Forrestal depth / velocity + 0.2 ms; for a slab thinner "
-                             "than that sizing, 3 x (thickness + length + 2 diameters) / "
-                             "velocity + 0.2 ms)")
+                             "(5 x max(Forrestal depth, nose length) / velocity + 0.2 ms; for "
+                             "a slab thinner than that sizing, 3 x (thickness + length + 2 "
+                             "diameters) / velocity + 0.2 ms; coupling.sizing)")
 
 
 def _subcommand(sub, name: str, help: str, description: str,
@@ -154,7 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "(a scene file without target.dx: the grout scene's particles per "
                           "diameter, coupling.sizing.production_dx)")
     run.add_argument("--projectile", choices=MODELS,
-                     help="projectile model: rigid body or elastic finite elements")
+                     help="projectile model (fem.MODELS): rigid body, elastic or "
+                          "elastoplastic (Johnson-Cook) finite elements")
     run.add_argument("--out", metavar="DIR", type=Path,
                      help="run directory (default runs/<scene>_<velocity>ms_<timestamp>)")
     run.add_argument("--threads", type=int, metavar="N",
