@@ -23,6 +23,18 @@ and contact damping). The force on a particle is applied with the opposite sign 
 end nodes of its segment, split by the linear shape functions ``(1 - t, t)`` of the closest point, so
 the forces balance exactly and the axial momentum of projectile plus target is conserved to round-off.
 
+A deformable body (``spread=True``) takes the force over the *patch* of surface the particle
+touches instead, the arc one spacing dx0_i long centred on the closest point (shifted to stay
+inside the surface's chain), with the consistent ring-load weights
+``P_a = int N_a r ds / int r ds`` (:func:`patch_weights`, the same as the wall particles',
+coupling.wall); the surface's velocity there is ``sum_a P_a v_a`` and its mass in the reduced
+mass mu_i is the patch's generalised mass ``1 / sum_a P_a^2 / m_a`` (the mass that a force
+spread with P accelerates at the rate sum_a P_a a_a). With the closest point's weights the
+surface mass at the nose tip was mostly the axis node's, whose ring mass vanishes with r, so the
+penalty there was soft: at 3000 m/s, 4 mm and a 2 mm elastic mesh an axis particle got into the
+tip for a step (tests/coupling/test_extremes.py). A rigid body keeps the closest point's weights
+(only the resultant moves it).
+
 All forces are ring totals [N] (docs/design.md): particle masses are ring masses, and the FE nodal
 forces are ring totals too.
 
@@ -80,8 +92,104 @@ def _closest_on_segment(px, pz, ar, az, br, bz):
 
 
 @njit(cache=True)
+def _seg_length(sx, seg, j):
+    """Length of segment j [m]."""
+    return np.hypot(sx[seg[j, 1], 0] - sx[seg[j, 0], 0], sx[seg[j, 1], 1] - sx[seg[j, 0], 1])
+
+
+@njit(cache=True)
+def _piece(sx, seg, j, u0, u1, pn, pw, npatch):
+    """Add int_{u0}^{u1} N_a r ds and int N_b r ds over the arc [u0, u1] [m] of segment j
+    (measured from its node a; two-point Gauss, exact for the linear N r) to the patch's node
+    list pn (node indices) and weights pw [m^2]; returns the new list length."""
+    if u1 <= u0:
+        return npatch
+    a = seg[j, 0]
+    b = seg[j, 1]
+    el = _seg_length(sx, seg, j)
+    if el <= 0.0:
+        return npatch
+    half = 0.5 * (u1 - u0)
+    wa = 0.0
+    wb = 0.0
+    for q in range(2):
+        g = 0.5 - 0.5 / np.sqrt(3.0) if q == 0 else 0.5 + 0.5 / np.sqrt(3.0)
+        nb = (u0 + g * (u1 - u0)) / el
+        r = sx[a, 0] * (1.0 - nb) + sx[b, 0] * nb
+        wa += half * (1.0 - nb) * r
+        wb += half * nb * r
+    for node, w in ((a, wa), (b, wb)):
+        found = False
+        for q in range(npatch):
+            if pn[q] == node:
+                pw[q] += w
+                found = True
+                break
+        if not found and npatch < pn.shape[0]:
+            pn[npatch] = node
+            pw[npatch] = w
+            npatch += 1
+    return npatch
+
+
+@njit(cache=True)
+def _reach(sx, seg, links, j, need):
+    """Arc length available along the segments j, links[j], ... up to ``need`` [m]."""
+    got = 0.0
+    steps = 0
+    while j >= 0 and got < need and steps < seg.shape[0]:
+        got += _seg_length(sx, seg, j)
+        j = links[j]
+        steps += 1
+    return min(got, need)
+
+
+@njit(cache=True)
+def patch_weights(sx, seg, nxt, prv, k, t, width, pn, pw):
+    """The patch weights of a ring load at the point t of segment k (module docstring): node
+    indices pn[:n] and weights pw[:n] = int N_a r ds / int r ds over the arc of length
+    ``width`` [m] centred on the point, shifted to stay inside the surface's chain (the whole
+    chain if it is shorter). nxt, prv (M,) the next and the previous segment of each (-1 at a
+    chain's end, :func:`segment_neighbours`); sx (n, 2) node positions [m]; pn, pw work arrays
+    (their length caps the patch's nodes). Returns n (0 if the arc has no ring weight)."""
+    el = _seg_length(sx, seg, k)
+    sc = t * el
+    half = 0.5 * width
+    back = min(sc, half) + _reach(sx, seg, prv, prv[k], max(half - sc, 0.0))
+    fwd = min(el - sc, half) + _reach(sx, seg, nxt, nxt[k], max(half - (el - sc), 0.0))
+    need_back, need_fwd = half, half
+    if back < half:
+        need_fwd = width - back
+    if fwd < half:
+        need_back = width - fwd
+    n = _piece(sx, seg, k, max(sc - need_back, 0.0), min(sc + need_fwd, el), pn, pw, 0)
+    rem = need_back - sc                    # still to cover behind node a
+    j = prv[k]
+    while rem > 0.0 and j >= 0 and n < pn.shape[0]:
+        lj = _seg_length(sx, seg, j)
+        n = _piece(sx, seg, j, max(lj - rem, 0.0), lj, pn, pw, n)
+        rem -= lj
+        j = prv[j]
+    rem = need_fwd - (el - sc)              # still to cover beyond node b
+    j = nxt[k]
+    while rem > 0.0 and j >= 0 and n < pn.shape[0]:
+        lj = _seg_length(sx, seg, j)
+        n = _piece(sx, seg, j, 0.0, min(rem, lj), pn, pw, n)
+        rem -= lj
+        j = nxt[j]
+    tot = 0.0
+    for q in range(n):
+        tot += pw[q]
+    if not tot > 0.0:
+        return 0
+    for q in range(n):
+        pw[q] /= tot
+    return n
+
+
+@njit(cache=True)
 def contact_loop(px, pv, pm, prc, cand, sx, sv, seg, nrm, smass, rigid_mass,
-                 kappa, zeta, friction, v_reg, dt, fp, fs):
+                 kappa, zeta, friction, v_reg, dt, fp, fs, pwidth, nxt, prv):
     """Penalty contact forces for the candidate particles (serial: it scatters onto the nodes).
 
     px, pv (N, 2) particle positions [m] and velocities [m/s]; pm (N,) ring masses [kg];
@@ -100,6 +208,8 @@ def contact_loop(px, pv, pm, prc, cand, sx, sv, seg, nrm, smass, rigid_mass,
     max_gap = 0.0
     nseg = seg.shape[0]
     inv_dt2 = 1.0 / (dt * dt)
+    pn = np.empty(64, np.int64)         # a patch's nodes and weights (deformable body)
+    pw = np.empty(64)
     for q in range(cand.shape[0]):
         i = cand[q]
         x0 = px[i, 0]
@@ -153,15 +263,28 @@ def contact_loop(px, pv, pm, prc, cand, sx, sv, seg, nrm, smass, rigid_mass,
         a = seg[kbest, 0]
         b = seg[kbest, 1]
         t = tbest
-        vsr = (1.0 - t) * sv[a, 0] + t * sv[b, 0]
-        vsz = (1.0 - t) * sv[a, 1] + t * sv[b, 1]
+        npatch = 0
+        if rigid_mass <= 0.0 and pwidth[i] > 0.0:
+            npatch = patch_weights(sx, seg, nxt, prv, kbest, t, pwidth[i], pn, pw)
+        if npatch > 0:          # a deformable body: the patch's velocity and generalised mass
+            vsr = 0.0
+            vsz = 0.0
+            inv_ms = 0.0
+            for q in range(npatch):
+                vsr += pw[q] * sv[pn[q], 0]
+                vsz += pw[q] * sv[pn[q], 1]
+                inv_ms += pw[q] * pw[q] / smass[pn[q]]
+            ms = 1.0 / inv_ms
+        else:
+            vsr = (1.0 - t) * sv[a, 0] + t * sv[b, 0]
+            vsz = (1.0 - t) * sv[a, 1] + t * sv[b, 1]
+            if rigid_mass > 0.0:
+                ms = rigid_mass
+            else:
+                ms = (1.0 - t) * smass[a] + t * smass[b]
         vrr = pv[i, 0] - vsr
         vrz = pv[i, 1] - vsz
         vn = vrr * nr + vrz * nz
-        if rigid_mass > 0.0:
-            ms = rigid_mass
-        else:
-            ms = (1.0 - t) * smass[a] + t * smass[b]
         mi = pm[i]
         mu = mi * ms / (mi + ms)
         k_pen = kappa * mu * inv_dt2
@@ -180,10 +303,15 @@ def contact_loop(px, pv, pm, prc, cand, sx, sv, seg, nrm, smass, rigid_mass,
                 fz -= scale * vtz
         fp[i, 0] += fr
         fp[i, 1] += fz
-        fs[a, 0] -= (1.0 - t) * fr
-        fs[a, 1] -= (1.0 - t) * fz
-        fs[b, 0] -= t * fr
-        fs[b, 1] -= t * fz
+        if npatch > 0:
+            for q in range(npatch):
+                fs[pn[q], 0] -= pw[q] * fr
+                fs[pn[q], 1] -= pw[q] * fz
+        else:
+            fs[a, 0] -= (1.0 - t) * fr
+            fs[a, 1] -= (1.0 - t) * fz
+            fs[b, 0] -= t * fr
+            fs[b, 1] -= t * fz
         power += fr * vrr + fz * vrz
         n_active += 1
         if inside:
@@ -265,29 +393,48 @@ class Contact:
         return np.flatnonzero(mask).astype(np.int64)
 
     def forces(self, x: np.ndarray, v: np.ndarray, m: np.ndarray, spacing: np.ndarray, surface,
-               dt: float, rigid_mass: float = 0.0) -> ContactResult:
+               dt: float, rigid_mass: float = 0.0, spread: bool = False) -> ContactResult:
         """Contact forces for one step.
 
         x, v (N, 2) particle positions [m] and velocities [m/s]; m (N,) ring masses [kg];
         spacing (N,) the particles' initial lattice spacings dx0 [m] (the contact radius is
         ``thickness * spacing``); surface: ``fem.Surface``; dt: the step [s];
-        rigid_mass: total body mass for a rigid body [kg], 0 for a deformable one.
+        rigid_mass: total body mass for a rigid body [kg], 0 for a deformable one;
+        spread: a deformable body's patch weights (module docstring) instead of the closest
+        point's.
         """
         p = self.params
-        rc = p.thickness * np.asarray(spacing, dtype=np.float64)
+        spacing = np.asarray(spacing, dtype=np.float64)
+        rc = p.thickness * spacing
         cand = self.candidates(x, rc, surface, dt)
         fp = np.zeros_like(x)
         fs = np.zeros_like(surface.x)
         if cand.size == 0:
             return ContactResult(fp, fs, 0.0, 0, 0, 0.0)
+        seg = surface.segments
+        nxt, prv = segment_neighbours(seg, len(surface.x))
+        width = spacing if (spread and rigid_mass <= 0.0) else np.zeros(len(x))
         power, n_active, n_inside, max_gap = contact_loop(
-            x, v, m, rc, cand, surface.x, surface.v, surface.segments, surface.normals,
-            surface.mass, float(rigid_mass), p.kappa, p.zeta, p.friction, p.v_reg, dt, fp, fs)
+            x, v, m, rc, cand, surface.x, surface.v, seg, surface.normals,
+            surface.mass, float(rigid_mass), p.kappa, p.zeta, p.friction, p.v_reg, dt, fp, fs,
+            width, nxt, prv)
         return ContactResult(fp, fs, power, n_active, n_inside, max_gap)
 
     def count_inside(self, x: np.ndarray, surface) -> int:
         """Number of particle centres inside the body (for tests and diagnostics)."""
         return int(np.count_nonzero(inside_body(x, surface)))
+
+
+def segment_neighbours(segments: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """(M,) index of the segment that follows each segment (its b node is the other's a node)
+    and of the one before it, -1 at the end of a chain."""
+    segments = np.asarray(segments, dtype=np.int64)
+    ids = np.arange(len(segments), dtype=np.int64)
+    starts = np.full(n_nodes, -1, dtype=np.int64)
+    ends = np.full(n_nodes, -1, dtype=np.int64)
+    starts[segments[:, 0]] = ids
+    ends[segments[:, 1]] = ids
+    return starts[segments[:, 1]], ends[segments[:, 0]]
 
 
 def inside_body(x: np.ndarray, surface) -> np.ndarray:

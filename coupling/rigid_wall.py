@@ -196,10 +196,11 @@ class WallContact:
         return math.inf
 
     def forces(self, x, v, m, spacing, surface, dt: float,
-               rigid_mass: float = 0.0) -> ContactResult:
+               rigid_mass: float = 0.0, spread: bool = False) -> ContactResult:
         """The wall's forces (n_surface, 2) [N] on the surface nodes for a step of ``dt`` [s]
-        (the particle arrays ``x, v, m, spacing`` are the wall's empty ones; ``rigid_mass`` is
-        unused: a rigid projectile is refused by the scene). The reaction, minus the sum of the
+        (the particle arrays ``x, v, m, spacing`` are the wall's empty ones; ``rigid_mass`` and
+        ``spread`` are unused: a rigid projectile is refused by the scene, and the wall acts on
+        each node of the face by itself). The reaction, minus the sum of the
         axial forces, is booked in the wall for its :meth:`RigidWall.advance`."""
         zw, ms = self.wall.z_wall, surface.mass
         f = np.zeros_like(surface.x)

@@ -289,7 +289,8 @@ class Simulation:
         self.target.compute_rates()
         s = self.target.state
         rigid_mass = self.body.total_mass if self.body.rigid else 0.0
-        c = self.contact.forces(s.x, s.v, s.m, s.dx0, surface, dt, rigid_mass)
+        c = self.contact.forces(s.x, s.v, s.m, s.dx0, surface, dt, rigid_mass,
+                                spread=not self.body.rigid)
         # the work of the contact forces over the step uses each side's mean velocity
         # (v_old + v_new) / 2, the increment of the leapfrog's kinetic energy
         act = np.flatnonzero(np.any(c.f_particles != 0.0, axis=1))

@@ -29,7 +29,8 @@ load: the first millimetre of a 1 mm mesh's nose tip, between the axis and the f
 particle 1.5 mm along a 3 mm lattice, carried nothing, and the elastoplastic tip was drawn
 out into a needle 27 mm long at 1126 m/s (peak plastic strain 137) while the nose behind it
 blunted. A rigid body keeps the point weights: only the resultant moves it, and its runs stay
-the same to the bit.
+the same to the bit. The penalty backstop (coupling.contact) spreads a deformable body's
+forces with the same weights (coupling.contact.patch_weights), on the current surface.
 
 Each particle's area in the r-z plane is dx times its spacing along its own layer (the offset
 curves of a convex nose are shorter than the surface: the area shrinks with the layer's depth).
@@ -58,7 +59,7 @@ import scipy.sparse as sp
 
 from fem.geometry import segment_normals
 
-from .contact import inside_body
+from .contact import inside_body, patch_weights, segment_neighbours
 
 #: depths of the wall layers below the surface, in spacings
 LAYERS = (0.5, 1.5, 2.5)
@@ -106,42 +107,21 @@ def _closest_points(p: np.ndarray, xa: np.ndarray, xb: np.ndarray) -> tuple[np.n
     return k, t[np.arange(len(p)), k]
 
 
-def _patch_weights(seg, t, ds, seg_chain, segs, x):
+def _patch_weights(seg, t, ds, segs, x):
     """(K, n_nodes) sparse patch weights P (module docstring): row i holds
     int N_a r ds / int r ds over the arc of length ds[i] [m] centred on wall particle i's
-    attachment point (segment seg[i] at t[i]), shifted to stay inside its chain; x (n_nodes, 2)
-    the surface nodes [m]. Each row sums to 1."""
-    g = np.array([0.5 - 0.5 / math.sqrt(3.0), 0.5 + 0.5 / math.sqrt(3.0)])  # Gauss points on [0, 1]
+    attachment point (segment seg[i] at t[i]), shifted to stay inside its chain
+    (coupling.contact.patch_weights, which the penalty contact uses too); x (n_nodes, 2) the
+    surface nodes [m]. Each row sums to 1."""
+    nxt, prv = segment_neighbours(segs, len(x))
+    pn = np.empty(256, np.int64)
+    pw = np.empty(256)
     rows, cols, vals = [], [], []
     for i in range(len(seg)):
-        chain, cum, q = seg_chain[int(seg[i])]
-        total = cum[-1]
-        s0 = cum[q] + t[i] * (cum[q + 1] - cum[q])
-        width = min(ds[i], total)
-        lo = min(max(s0 - 0.5 * width, 0.0), total - width)
-        hi = lo + width
-        j0 = max(int(np.searchsorted(cum, lo, side="right")) - 1, 0)
-        ci, wi = [], []
-        for j in range(j0, len(chain)):
-            c0, c1 = cum[j], cum[j + 1]
-            if c0 >= hi:
-                break
-            a0, a1 = max(lo, c0), min(hi, c1)
-            el = c1 - c0
-            if a1 <= a0 or el <= 0.0:
-                continue
-            k = chain[j]
-            na, nb = int(segs[k, 0]), int(segs[k, 1])
-            # int over [a0, a1] of N r ds, r = r_a N_a + r_b N_b (two-point Gauss: exact)
-            nb_g = (a0 + g * (a1 - a0) - c0) / el
-            r_g = x[na, 0] * (1.0 - nb_g) + x[nb, 0] * nb_g
-            h = 0.5 * (a1 - a0)
-            ci += [na, nb]
-            wi += [h * float(np.sum((1.0 - nb_g) * r_g)), h * float(np.sum(nb_g * r_g))]
-        tot = sum(wi)
-        rows += [i] * len(ci)
-        cols += ci
-        vals += [w / tot for w in wi]
+        n = patch_weights(x, segs, nxt, prv, int(seg[i]), float(t[i]), float(ds[i]), pn, pw)
+        rows += [i] * n
+        cols += pn[:n].tolist()
+        vals += pw[:n].tolist()
     return sp.csr_matrix((vals, (rows, cols)), shape=(len(seg), len(x)))
 
 
@@ -161,15 +141,12 @@ class BodyWall:
         segs = np.asarray(surface.segments, dtype=np.int64)
         nrm = segment_normals(x, segs)
         seg_l, t_l, dep_l, area_l, ds_l = [], [], [], [], []
-        seg_chain = {}      # segment -> (its chain, the chain's arc lengths cum, its index in it)
         for chain in _chains(segs):
             xa = x[segs[chain, 0]]
             xb = x[segs[chain, 1]]
             length = np.hypot(*(xb - xa).T)
             cum = np.concatenate([[0.0], np.cumsum(length)])
             total = cum[-1]
-            for q, k in enumerate(chain):
-                seg_chain[int(k)] = (chain, cum, q)
             n_s = max(1, int(round(total / dx)))
             ds = total / n_s
             s = (np.arange(n_s) + 0.5) * ds
@@ -237,7 +214,7 @@ class BodyWall:
         self.a = segs[self.seg, 0]
         self.b = segs[self.seg, 1]
         self._segments = segs
-        self._patch = (_patch_weights(self.seg, self.t, patch[keep], seg_chain, segs, x)
+        self._patch = (_patch_weights(self.seg, self.t, patch[keep], segs, x)
                        if spread else None)
 
     @property

@@ -9,7 +9,8 @@ above, and the same code serving the rigid and the elastic body.
 import numpy as np
 import pytest
 
-from coupling.contact import Contact, ContactParams, inside_body
+from coupling.contact import (Contact, ContactParams, inside_body, patch_weights,
+                              segment_neighbours)
 from fem import make_body
 from meshes import forrestal_1996, mesh_projectile
 
@@ -76,6 +77,95 @@ def test_single_particle_force_is_normal_and_balanced(mesh):
     assert res.n_active == 0 and not res.f_particles.any()
 
 
+def test_a_deformable_surface_takes_the_load_over_its_patch(mesh):
+    """spread=True (a deformable body): a particle's force goes to the nodes of the arc of
+    surface one spacing long around its closest point with the ring-load weights
+    int N_a r ds / int r ds (the wall's, coupling.wall), the surface moves there with the same
+    mean of its nodal velocities and the penalty uses the patch's generalised mass
+    1 / sum_a P_a^2 / m_a. A particle in front of the nose tip then loads the tip nodes that
+    lie within a spacing of it, and the axis node little, whose ring mass vanishes (the
+    closest point's weights put a fifth of the force or more on that node)."""
+    body = make_body("elastic", mesh, mass=0.064)
+    body.place(z_tip=0.0, velocity=0.0)
+    rng = np.random.default_rng(3)
+    s = body.surface()
+    s = s._replace(v=rng.normal(size=s.v.shape))
+    dx = 3e-3
+    x = np.array([[0.25 * dx, 0.05 * dx]])          # just ahead of the tip, off the axis
+    m = _ring_mass(x, dx)
+    v = np.array([[3.0, -2.0]])
+    c = Contact(ContactParams(kappa=0.2, zeta=0.5, thickness=0.25))
+    dt = 1e-7
+    res = c.forces(x, v, m, np.array([dx]), s, dt, 0.0, spread=True)
+    point = c.forces(x, v, m, np.array([dx]), s, dt, 0.0)
+    assert res.n_active == 1 and point.n_active == 1
+    np.testing.assert_allclose(res.f_nodes.sum(axis=0), -res.f_particles[0], rtol=1e-12)
+    # the power identity: the work of both sides is the work on the relative motion
+    work = float(np.sum(res.f_particles * v) + np.sum(res.f_nodes * s.v))
+    assert work == pytest.approx(res.power, rel=1e-12)
+    # the weights: the closest point, its patch and the generalised mass, recomputed here
+    nxt, prv = segment_neighbours(s.segments, len(s.x))
+    pn, pw = np.empty(64, np.int64), np.empty(64)
+    d = [np.hypot(*(x[0] - ((1 - t) * s.x[a] + t * s.x[b])))
+         for a, b in s.segments for t in np.linspace(0, 1, 2001)]
+    k, t = divmod(int(np.argmin(d)), 2001)
+    npatch = patch_weights(s.x, s.segments, nxt, prv, k, t / 2000, dx, pn, pw)
+    assert npatch >= 3
+    share = dict(zip(pn[:npatch].tolist(), pw[:npatch].tolist()))
+    tip = int(np.argmax(s.x[:, 1]))
+    assert s.x[tip, 0] == 0.0
+    f = res.f_particles[0]
+    for node, wgt in share.items():
+        np.testing.assert_allclose(res.f_nodes[node], -wgt * f, rtol=1e-3, atol=1e-9 * np.abs(f).max())
+    # the axis node's share: about 1/12 for a patch of two 1.5 mm elements shifted to start at
+    # the tip (int_0^L (1 - s/L) s ds / int_0^2L s ds, r growing linearly along the nose)
+    assert abs(res.f_nodes[tip, 1]) < 0.1 * abs(f[1])
+    assert abs(point.f_nodes[tip, 1]) > 0.2 * abs(point.f_particles[0, 1])
+    loaded = np.flatnonzero(np.hypot(*res.f_nodes.T) > 0)
+    arc = np.hypot(*(s.x[loaded] - s.x[tip]).T)
+    assert arc.max() > 0.8 * dx                    # the patch reaches along the nose
+    m_gen = 1.0 / sum(wgt * wgt / s.mass[node] for node, wgt in share.items())
+    m_point = (1 - t / 2000) * s.mass[s.segments[k, 0]] + t / 2000 * s.mass[s.segments[k, 1]]
+    assert m_gen > 3.0 * m_point                   # the point's mass is mostly the axis node's
+
+
+def test_patch_weights_shift_inside_the_chain_and_sum_to_one(mesh):
+    """patch_weights: each patch sums to 1 and has non-negative weights; at a chain's end (the
+    nose tip on the axis) it is shifted inside, so it still spans ``width``; the weights of a
+    patch on a cylinder (the shank, constant r) are the arc-length shares."""
+    body = make_body("elastic", mesh, mass=0.064)
+    body.place(z_tip=0.0, velocity=0.0)
+    s = body.surface()
+    nxt, prv = segment_neighbours(s.segments, len(s.x))
+    assert np.count_nonzero(prv < 0) == np.count_nonzero(nxt < 0) >= 1
+    pn, pw = np.empty(64, np.int64), np.empty(64)
+    for k in range(len(s.segments)):
+        for t in (0.0, 0.3, 1.0):
+            n = patch_weights(s.x, s.segments, nxt, prv, k, t, 4e-3, pn, pw)
+            if n:
+                assert pw[:n].sum() == pytest.approx(1.0, rel=1e-12)
+                assert np.all(pw[:n] >= 0.0)
+    first = int(np.flatnonzero(prv < 0)[0])
+    n = patch_weights(s.x, s.segments, nxt, prv, first, 0.0, 4e-3, pn, pw)
+    span = 0.0
+    j = first
+    while span < 4e-3 - 1e-12:
+        span += float(np.hypot(*(s.x[s.segments[j, 1]] - s.x[s.segments[j, 0]])))
+        j = nxt[j]
+    far = np.hypot(*(s.x[pn[:n]] - s.x[s.segments[first, 0]]).T).max()
+    assert far > 3.5e-3
+    shank = [k for k, (a, b) in enumerate(s.segments)
+             if abs(s.x[a, 0] - 0.00645) < 1e-6 and abs(s.x[b, 0] - 0.00645) < 1e-6
+             and s.x[a, 1] < -0.03]
+    k = shank[len(shank) // 2]
+    n = patch_weights(s.x, s.segments, nxt, prv, k, 0.5, 1e-3, pn, pw)
+    el = float(np.hypot(*(s.x[s.segments[k, 1]] - s.x[s.segments[k, 0]])))
+    lengths = {int(pn[q]): pw[q] for q in range(n)}
+    assert sum(lengths.values()) == pytest.approx(1.0)
+    if el >= 1e-3:       # the patch lies within the segment: half to each end node
+        assert lengths[int(s.segments[k, 0])] == pytest.approx(0.5, rel=1e-9)
+
+
 def _fly(body, x, m, spacing, v_rel, n_steps, dt, kappa=0.2):
     """Free particles at rest hit by the body moving at v_rel; leapfrog with contact only.
 
@@ -87,10 +177,11 @@ def _fly(body, x, m, spacing, v_rel, n_steps, dt, kappa=0.2):
     p0 = body.axial_momentum() + (m * v[:, 1]).sum()
     worst = 0.0
     max_inside = 0
-    rigid_mass = body.total_mass if body.model == "rigid" else 0.0
+    rigid_mass = body.total_mass if body.rigid else 0.0
     for _ in range(n_steps):
         p_before = body.axial_momentum() + (m * v[:, 1]).sum()
-        res = contact.forces(x, v, m, spacing, body.surface(), dt, rigid_mass)
+        res = contact.forces(x, v, m, spacing, body.surface(), dt, rigid_mass,
+                             spread=not body.rigid)
         body.advance(res.f_nodes, dt)
         v += dt * res.f_particles / m[:, None]
         x += dt * v

@@ -161,11 +161,19 @@ def test_high_velocity_3000_fast(model, mesh_size):
     _check_high(row)
 
 
-@pytest.mark.xfail(strict=True, reason="known limit (docs/stability.md): an elastic projectile "
-                   "with a 2 mm mesh at 3000 m/s lets one axis particle into the nose tip for "
-                   "a step now and then (0 with a 1 mm mesh or contact_stiffness 0.4)")
-def test_high_velocity_3000_elastic_coarse_mesh_fast():
-    row = run_case({**FAST_HIGH, "projectile.model": "elastic", "projectile.mesh_size": 0.002})
+@pytest.mark.parametrize("model, extra", [("elastic", {}),
+                                          ("elastoplastic", {"projectile.erosion_strain": 1.0})])
+def test_high_velocity_3000_deformable_coarse_mesh_fast(model, extra):
+    """3000 m/s, 4 mm (the penalty contact alone), a 2 mm projectile mesh, 15 us: no particle
+    centre inside at any step. A strict xfail for the elastic body until the penalty took a
+    deformable body's load over a patch of its surface (coupling.contact.patch_weights): with
+    the closest point's weights the contact's mass was the nose-tip segment's, mostly the axis
+    node's vanishing ring mass, its stiffness too small, and one axis particle got into the tip
+    for a step (measured: 1 inside, energy error 4.9e-4; with the patch 0 inside, 7.1e-5). The
+    elastoplastic body needs erosion here (without it an element of the tip inverts at 7 us and
+    the run stops ``unstable``, with either weights)."""
+    row = run_case({**FAST_HIGH, "projectile.model": model, "projectile.mesh_size": 0.002,
+                    **extra})
     _check_high(row)
 
 
