@@ -199,6 +199,9 @@ def contact_loop(px, pv, pm, prc, cand, sx, sv, seg, nrm, smass, rigid_mass,
     mass, used as the surface mass), <= 0 for a deformable one; kappa penalty factor [-]; zeta damping
     ratio [-]; friction Coulomb coefficient [-]; v_reg slip-velocity regularisation [m/s]; dt [s].
     fp (N, 2) and fs (n, 2) are zeroed by the caller and accumulated here [N].
+    pwidth (N,) the patch width of each particle [m] (module docstring; 0: the closest point's
+    weights, always for a rigid body); nxt, prv (M,) the segments' neighbours
+    (:func:`segment_neighbours`).
 
     Returns (power [W], n_active, n_inside, max_gap [m]).
     """
