@@ -189,7 +189,7 @@ def patch_weights(sx, seg, nxt, prv, k, t, width, pn, pw):
 
 @njit(cache=True)
 def contact_loop(px, pv, pm, prc, cand, sx, sv, seg, nrm, smass, rigid_mass,
-                 kappa, zeta, friction, v_reg, dt, fp, fs, pwidth, nxt, prv):
+                 kappa, zeta, friction, v_reg, dt, fp, fs, spread, pwidth, nxt, prv):
     """Penalty contact forces for the candidate particles (serial: it scatters onto the nodes).
 
     px, pv (N, 2) particle positions [m] and velocities [m/s]; pm (N,) ring masses [kg];
@@ -199,9 +199,9 @@ def contact_loop(px, pv, pm, prc, cand, sx, sv, seg, nrm, smass, rigid_mass,
     mass, used as the surface mass), <= 0 for a deformable one; kappa penalty factor [-]; zeta damping
     ratio [-]; friction Coulomb coefficient [-]; v_reg slip-velocity regularisation [m/s]; dt [s].
     fp (N, 2) and fs (n, 2) are zeroed by the caller and accumulated here [N].
-    pwidth (N,) the patch width of each particle [m] (module docstring; 0: the closest point's
-    weights, always for a rigid body); nxt, prv (M,) the segments' neighbours
-    (:func:`segment_neighbours`).
+    spread: a deformable body's patch weights (module docstring), else the closest point's;
+    pwidth (N,) the patch width of each particle [m] (its initial spacing); nxt, prv (M,) the
+    segments' neighbours (:func:`segment_neighbours`; read only with ``spread``).
 
     Returns (power [W], n_active, n_inside, max_gap [m]).
     """
@@ -267,7 +267,7 @@ def contact_loop(px, pv, pm, prc, cand, sx, sv, seg, nrm, smass, rigid_mass,
         b = seg[kbest, 1]
         t = tbest
         npatch = 0
-        if rigid_mass <= 0.0 and pwidth[i] > 0.0:
+        if spread:
             npatch = patch_weights(sx, seg, nxt, prv, kbest, t, pwidth[i], pn, pw)
         if npatch > 0:          # a deformable body: the patch's velocity and generalised mass
             vsr = 0.0
@@ -415,12 +415,15 @@ class Contact:
         if cand.size == 0:
             return ContactResult(fp, fs, 0.0, 0, 0, 0.0)
         seg = surface.segments
-        nxt, prv = segment_neighbours(seg, len(surface.x))
-        width = spacing if (spread and rigid_mass <= 0.0) else np.zeros(len(x))
+        spread = bool(spread and rigid_mass <= 0.0)
+        if spread:
+            nxt, prv = segment_neighbours(seg, len(surface.x))
+        else:
+            nxt = prv = np.empty(0, dtype=np.int64)
         power, n_active, n_inside, max_gap = contact_loop(
             x, v, m, rc, cand, surface.x, surface.v, seg, surface.normals,
             surface.mass, float(rigid_mass), p.kappa, p.zeta, p.friction, p.v_reg, dt, fp, fs,
-            width, nxt, prv)
+            spread, spacing, nxt, prv)
         return ContactResult(fp, fs, power, n_active, n_inside, max_gap)
 
     def count_inside(self, x: np.ndarray, surface) -> int:
