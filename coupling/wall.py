@@ -66,21 +66,22 @@ LAYERS = (0.5, 1.5, 2.5)
 
 
 def _chains(segments: np.ndarray) -> list[list[int]]:
-    """Segment indices grouped into chains that follow each other (segment b-node = next a-node)."""
-    start = {int(a): k for k, a in enumerate(segments[:, 0])}
-    ends = set(int(b) for b in segments[:, 1])
+    """Segment indices grouped into chains that follow each other (segment b-node = next a-node;
+    the links of coupling.contact.segment_neighbours): open chains from their first segment,
+    then any closed ones."""
+    segments = np.asarray(segments, dtype=np.int64)
+    nxt, prv = segment_neighbours(segments, int(segments.max()) + 1 if len(segments) else 0)
     used = np.zeros(len(segments), bool)
     chains = []
-    heads = [k for k, a in enumerate(segments[:, 0]) if int(a) not in ends]
-    for k0 in heads + list(range(len(segments))):
+    for k0 in list(np.flatnonzero(prv < 0)) + list(range(len(segments))):
         if used[k0]:
             continue
         chain = []
-        k = k0
-        while k is not None and not used[k]:
+        k = int(k0)
+        while k >= 0 and not used[k]:
             used[k] = True
             chain.append(k)
-            k = start.get(int(segments[k, 1]))
+            k = int(nxt[k])
         chains.append(chain)
     return chains
 
