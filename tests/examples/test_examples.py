@@ -24,9 +24,9 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 from coupling.scene import load_scene  # noqa: E402
-from examples import (backstop_offset, common, contact_split, convergence, knobs,  # noqa: E402
-                      nose_force, paper_sweep, rigid_vs_elastic, target_size, taylor_4340,
-                      validation)
+from examples import (backstop_lining, backstop_offset, common, contact_split,  # noqa: E402
+                      convergence, knobs, nose_force, paper_sweep, rigid_vs_elastic,
+                      target_size, taylor_4340, validation)
 
 
 def _fake_case(root: Path, name: str, scene, **summary) -> Path:
@@ -356,6 +356,24 @@ def test_contact_split_impulses_add_up_to_the_momentum_loss():
     x = np.array([[0.0, 0.0], [0.005, -0.3 * l_n], [0.00645, -0.05], [0.004, -0.0889]])
     assert contact_split.zones(x, 0.0, l_n, 0.0889).tolist() == [0, 1, 4, 5]
     assert "penalty" in contact_split.markdown(res, 0.06)
+
+
+def test_backstop_lining_splits_the_backstop_force_by_density():
+    """examples/backstop_lining.py on a 3 mm shot, one window of 20 steps at 20 us: the
+    window's backstop and wall impulses are the rigid projectile's momentum loss over it (to
+    round-off), both push against the motion, the contacts' classes hold every contact, and
+    the density classes are left-closed."""
+    assert backstop_lining.density_class(np.array([0.0, 0.29, 0.3, 0.89, 0.9, 1.1, 5.0])
+                                         ).tolist() == [0, 0, 1, 2, 3, 4, 4]
+    scene = (load_scene("forrestal").with_dx(0.003)
+             .with_values({**backstop_lining.OVERRIDES, "numerics.end_time": 1e-4}))
+    (row,) = backstop_lining.run(scene, [2e-5], window=20)
+    assert row["t_s"] > 2e-5 and row["wall_n"] > 0.0 and row["backstop_n"].sum() >= 0.0
+    assert (row["backstop_impulse_n_s"] + row["wall_impulse_n_s"]
+            == pytest.approx(row["momentum_loss_n_s"], rel=1e-9))
+    assert row["momentum_loss_n_s"] > 0.0
+    text = backstop_lining.markdown([row])
+    assert text.count("\n") == 2 and text.splitlines()[0].count("|") == 14
 
 
 def test_backstop_offset_rules_table_and_order(tmp_path, scene670):
