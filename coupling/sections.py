@@ -236,7 +236,11 @@ class NumericsSpec:
     otherwise; :mod:`coupling.sizing`), ``"particles"`` (wall particles in the projectile that
     the SPH equations see, sph/wall.py, with the penalty contact as the backstop of the
     pointed tip; docs/sph.md) or ``"penalty"`` (the penalty contact alone); wall_viscosity [-]
-    (factor on the artificial viscosity of target-wall pairs); smoothing ``"density"``
+    (factor on the artificial viscosity of target-wall pairs); wall_stress ``"image"``
+    (default: a target-wall pair's normal stress is the target particle's own) or
+    ``"extrapolated"`` (the mean of it and the target's normal stress averaged around the wall
+    particle, so that the load of the material behind a hoop-stretched lining ring reaches
+    the wall; sph/wall.py, docs/results.md); smoothing ``"density"``
     (default: h from the initial spacing and the compression, so a ring pushed outward keeps
     its h along z; sph.target.SPHNumerics) or ``"area"`` (h from the ring's current r-z area,
     the paper); threads (numba threads, 0 = all cores). The defaults are the measured choice
@@ -260,6 +264,7 @@ class NumericsSpec:
     wall: str = _key(AUTO, kind="choice", choices=(AUTO, "penalty", "particles"))
     wall_viscosity: float = _key(0.0, lo=0.0, hi=1.0)
     smoothing: str = _key("density", kind="choice", choices=("area", "density"))
+    wall_stress: str = _key("image", kind="choice", choices=("image", "extrapolated"))
     friction: float = _key(0.0, lo=0.0, hi=2.0)
     friction_v_reg: float | str = _key(AUTO, dim="velocity", lo=0.0, hi=5000.0, lo_open=True,
                                        auto=True)

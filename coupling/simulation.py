@@ -207,7 +207,8 @@ class Simulation:
                                tensile_instability=n.tensile_instability,
                                viscosity_switch=n.viscosity_switch, alpha_min=n.alpha_min,
                                alpha_decay=n.alpha_decay, alpha_kappa=n.alpha_kappa,
-                               wall_viscosity=n.wall_viscosity, smoothing=n.smoothing)
+                               wall_viscosity=n.wall_viscosity, smoothing=n.smoothing,
+                               wall_stress=n.wall_stress)
         return Target(parts, material, numerics=numerics,
                       boundary=Boundary(outer=t.outer, rear=t.rear, radius=float(t.radius)),
                       geometry="axisymmetric", wall=wall)

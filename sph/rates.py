@@ -104,6 +104,92 @@ NPK = 24
 """Columns of the packed per-particle array of :func:`prepare_loop` (the PK_* constants)."""
 WALL_NR = PK_AS_RR   # a wall row (sph.wall) holds the wall's outward normal in the columns that
 WALL_NZ = PK_AS_ZZ   # a real row gives the artificial stress (wall rows have none)
+# numerics.wall_stress = "extrapolated" (sph.wall, "The extrapolated normal stress"), in columns
+# a wall row does not use otherwise:
+WALL_SNN = PK_S_RR   # n.S.n of the target stress extrapolated to it [Pa] (wall_stress_loop)
+WALL_ISW = PK_AS_RZ  # 1 / sum_j W_wj, the normalisation of that average [m^2] (0: no neighbour)
+WALL_X = PK_S_RZ     # X_w, the power sum of its direct pairs [m^5/s] (wall_flux_loop)
+
+
+@njit(cache=True, parallel=True)
+def wall_stress_loop(pk, idx, cnt, n_real):
+    """The target's normal stress extrapolated to each wall row w (sph.wall, "The extrapolated
+    normal stress"): the Shepard average S_w,nn = sum_j W_wj n.S_j.n / sum_j W_wj over its
+    target neighbours j within 2 h_wj (direct pairs, no mirror images; W the cubic spline,
+    S_j = sigma_j C_j as packed by :func:`prepare_loop`, n the wall's normal) into WALL_SNN
+    [Pa], and 1 / sum_j W_wj into WALL_ISW [m^2] (both 0 without a neighbour). Call after the
+    neighbour list and the target rows are current; each wall row is written by its own
+    iteration."""
+    n = pk.shape[0]
+    for i in prange(n_real, n):
+        nr = pk[i, WALL_NR]
+        nz = pk[i, WALL_NZ]
+        ri = pk[i, PK_R]
+        zi = pk[i, PK_Z]
+        hi = pk[i, PK_HH]
+        sw = 0.0
+        snn = 0.0
+        for kk in range(cnt[i]):
+            j = idx[i, kk]
+            if j >= n_real:
+                break                            # sorted rows: the wall neighbours come last
+            h = hi + pk[j, PK_HH]
+            dz = zi - pk[j, PK_Z]
+            dxr = ri - pk[j, PK_R]
+            d = math.sqrt(dxr * dxr + dz * dz)
+            if d >= 2.0 * h:
+                continue
+            wk = w_cubic(d, h)
+            snn += wk * (nr * (pk[j, PK_S_RR] * nr + pk[j, PK_S_RZ] * nz)
+                         + nz * (pk[j, PK_S_ZR] * nr + pk[j, PK_S_ZZ] * nz))
+            sw += wk
+        if sw > 0.0:
+            pk[i, WALL_SNN] = snn / sw
+            pk[i, WALL_ISW] = 1.0 / sw
+        else:
+            pk[i, WALL_SNN] = 0.0
+            pk[i, WALL_ISW] = 0.0
+
+
+@njit(cache=True, parallel=True)
+def wall_flux_loop(pk, idx, cnt, n_real):
+    """The power sum X_w = sum_f A_f A_w om_fw g_n (v_f - V_w).n of each wall row w's active
+    direct pairs (g = grad_f W(x_f - x_w), g_n = g.n, om_fw = (w_f + w_w) / 2) into WALL_X
+    [m^5/s]: the power of the extrapolated halves of w's pairs is S_w,nn X_w, which the strain
+    rates of the particles that make up S_w give back (:func:`_wall_gradient`; sph.wall).
+    Call after :func:`wall_stress_loop` at the same state; own rows only."""
+    n = pk.shape[0]
+    for i in prange(n_real, n):
+        nr = pk[i, WALL_NR]
+        nz = pk[i, WALL_NZ]
+        ri = pk[i, PK_R]
+        zi = pk[i, PK_Z]
+        hi = pk[i, PK_HH]
+        uw = pk[i, PK_U]
+        vw = pk[i, PK_V]
+        wi = pk[i, PK_W]
+        ai = pk[i, PK_A]
+        bnn = pk[i, WALL_SNN]
+        xs = 0.0
+        for kk in range(cnt[i]):
+            j = idx[i, kk]
+            if j >= n_real:
+                break
+            h = hi + pk[j, PK_HH]
+            dz = pk[j, PK_Z] - zi                # x_f - x_w
+            dxr = pk[j, PK_R] - ri
+            if dz * dz + dxr * dxr >= 4.0 * h * h:
+                continue
+            uf = pk[j, PK_U]
+            vf = pk[j, PK_V]
+            if not pair_active(uf, vf, uw, vw, nr, nz, pk[j, PK_S_RR], pk[j, PK_S_RZ],
+                               pk[j, PK_S_ZR], pk[j, PK_S_ZZ], True, bnn):
+                continue
+            inside, gr, gz = grad_pair(dxr, dz, h, pk[j, PK_A] * ai * 0.5 * (wi + pk[j, PK_W]))
+            if not inside:
+                continue
+            xs += (gr * nr + gz * nz) * ((uf - uw) * nr + (vf - vw) * nz)
+        pk[i, WALL_X] = xs
 
 DET_LO = 0.3
 DET_HI = 0.5
@@ -311,8 +397,8 @@ def _pair(dxr, dz, h, uir, uiz, ujr, ujz, p0, p1, p2, p3, r0, r1, r2, wsum, aj_e
 
 
 @njit(cache=True, inline="always")
-def _wall_term(wall_i, dxr, dz, h, uir, uiz, ujr, ujz, nr, nz, t0, t1, t2, t3, om2, wsum, aj_eta,
-               rho_t, c_t, fv, c_l, c_q, eps):
+def _wall_term(wall_i, dxr, dz, h, uir, uiz, ujr, ujz, nr, nz, t0, t1, t2, t3, ext, bnn, om2,
+               wsum, aj_eta, rho_t, c_t, fv, c_l, c_q, eps):
     """The acceleration of i from a target-wall pair (i, j), either side (sph.wall).
 
     wall_i: i is the wall particle (else j is); dxr, dz = x_i - x_j [m]; (uir, uiz), (ujr, ujz)
@@ -321,28 +407,33 @@ def _wall_term(wall_i, dxr, dz, h, uir, uiz, ujr, ujz, nr, nz, t0, t1, t2, t3, o
     stencil weight [m]; wsum = w_i + w_j [m]; aj_eta = A_j / eta_i; rho_t, c_t, fv the target
     particle's density, sound speed and viscosity factor (times wall_visc). Returns (a_r, a_z
     [m/s^2], the target particle's viscous heating [W/kg] and |mu| [m/s], 0 for a wall row);
-    all 0 while the target particle neither presses on the wall nor approaches it.
+    all 0 while the target particle neither presses on the wall nor approaches it. ext: the
+    pair's normal stress is the mean of the target particle's and the wall's extrapolated
+    bnn = n.S_w.n [Pa] (sph.wall.wall_pair).
     """
     if wall_i:
-        if not pair_active(ujr, ujz, uir, uiz, nr, nz, t0, t1, t2, t3):
+        if not pair_active(ujr, ujz, uir, uiz, nr, nz, t0, t1, t2, t3, ext, bnn):
             return 0.0, 0.0, 0.0, 0.0
         fr, fz, dd, am = wall_pair(-dxr, -dz, h, ujr, ujz, uir, uiz, nr, nz, om2 * t0,
-                                   om2 * t1, om2 * t2, om2 * t3, wsum, aj_eta, rho_t, c_t,
-                                   fv * c_l, fv * c_q, eps)
+                                   om2 * t1, om2 * t2, om2 * t3, ext, om2 * bnn, wsum, aj_eta,
+                                   rho_t, c_t, fv * c_l, fv * c_q, eps)
         return -fr, -fz, 0.0, 0.0
-    if not pair_active(uir, uiz, ujr, ujz, nr, nz, t0, t1, t2, t3):
+    if not pair_active(uir, uiz, ujr, ujz, nr, nz, t0, t1, t2, t3, ext, bnn):
         return 0.0, 0.0, 0.0, 0.0
     return wall_pair(dxr, dz, h, uir, uiz, ujr, ujz, nr, nz, om2 * t0, om2 * t1, om2 * t2,
-                     om2 * t3, wsum, aj_eta, rho_t, c_t, fv * c_l, fv * c_q, eps)
+                     om2 * t3, ext, om2 * bnn, wsum, aj_eta, rho_t, c_t, fv * c_l, fv * c_q,
+                     eps)
 
 
 @njit(cache=True, inline="always")
 def _wall_sums(pk, idx, cnt, i, n_real, axisym, near_axis, near_wall, r_wall, ww, wall_visc,
-               c_l, c_q, eps):
+               c_l, c_q, eps, wall_ext):
     """The target-wall pairs of row i (sph.wall), real and mirror images: for a target particle
     its wall neighbours (the last of its sorted row), for a wall particle its target neighbours.
     Returns (a_r, a_z [m/s^2], the viscous heating of a target particle [W/kg], its largest
-    |mu| [m/s])."""
+    |mu| [m/s]). wall_ext: a direct pair's normal stress is the mean of its target
+    particle's and the wall particle's extrapolated one (:func:`wall_stress_loop`); a mirror
+    image pair keeps the target particle's free-slip image."""
     wall_i = i >= n_real
     nc = cnt[i]
     k0 = nc
@@ -390,7 +481,9 @@ def _wall_sums(pk, idx, cnt, i, n_real, axisym, near_axis, near_wall, r_wall, ww
                 nr = pk[w, WALL_NR]
                 t0, t1, t2, t3 = s0, s1, s2, s3
                 om2 = wsum                       # 2 om: the pair's mean ring weight, twice
+                ext = wall_ext
             else:
+                ext = False
                 if not (near_axis if side == 0 else near_wall):
                     continue
                 in_reach, dxr, wim, wjm = _mirror_image(side, ri, rj, wi, wj, h, axisym,
@@ -406,7 +499,8 @@ def _wall_sums(pk, idx, cnt, i, n_real, axisym, near_axis, near_wall, r_wall, ww
                     t0, t1, t2, t3 = s0, s1, s2, s3
                     om2 = wi + wjm               # twice the weight of j' in i's stencil
             fr, fz, dd, am = _wall_term(wall_i, dxr, dz, h, uir, uiz, ujr, pk[j, PK_V], nr,
-                                        pk[w, WALL_NZ], t0, t1, t2, t3, om2, wsum, aj_eta,
+                                        pk[w, WALL_NZ], t0, t1, t2, t3, ext,
+                                        pk[w, WALL_SNN], om2, wsum, aj_eta,
                                         pk[t, PK_RHO], pk[t, PK_C], fv, c_l, c_q, eps)
             ar += fr
             az += fz
@@ -417,7 +511,8 @@ def _wall_sums(pk, idx, cnt, i, n_real, axisym, near_axis, near_wall, r_wall, ww
 
 @njit(cache=True, parallel=True)
 def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c_l, c_q, eps,
-               use_as, as_n, a, devis, mumax, avis, deas, n_real, awall, wall_visc, dewall):
+               use_as, as_n, a, devis, mumax, avis, deas, n_real, awall, wall_visc, dewall,
+               wall_ext):
     """Pair forces (eqs. 4-5), viscosity (eqs. 8-9), artificial stress and the hoop term
     (module docstring).
 
@@ -436,7 +531,9 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
     pair by pair, minus its force on the target. awall (N, 2) receives the part of a_i due to
     wall particles (real rows) [m/s^2] and dewall (N,) the viscous heating by wall pairs [W/kg]
     (the pair's whole dissipation; not in devis); wall_visc scales the viscosity of target-wall
-    pairs [-]. With n_real = N there are no wall rows and the loop is the plain SPH force.
+    pairs [-]; wall_ext: the extrapolated normal stress (sph.wall; :func:`wall_stress_loop`
+    must have run at this state). With n_real = N there are no wall rows and the loop is the
+    plain SPH force.
     The neighbour rows are sorted, so the wall rows come last in each: the plain loops run over
     the real neighbours only, and :func:`_wall_sums` adds the target-wall pairs.
     """
@@ -569,7 +666,7 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
         dew = 0.0
         if n_real < n:
             awr, awz, dew, amw = _wall_sums(pk, idx, cnt, i, n_real, axisym, near_axis, near_wall,
-                                            r_wall, ww, wall_visc, c_l, c_q, eps)
+                                            r_wall, ww, wall_visc, c_l, c_q, eps, wall_ext)
             a[i, 0] = ar + awr
             a[i, 1] = az + awz
             mumax[i] = max(mum, amw)
@@ -594,7 +691,7 @@ def _grad(dxr, dz, h, du, dv, aj):
 
 @njit(cache=True, parallel=True)
 def gradient_loop(pk, reff, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, correct, d, w,
-                  cm, n_real):
+                  cm, n_real, wall_ext):
     """Strain rate and spin (eqs. 10-15, difference form) and the gradient correction (module
     docstring; mirror images).
 
@@ -607,7 +704,8 @@ def gradient_loop(pk, reff, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, 
     Only the real rows i < n_real are computed; their wall neighbours (sph.wall, the last of
     each sorted row) contribute the velocity jump of i's free-slip image in the wall while i
     presses on it (:func:`_wall_gradient`, sph.wall.wall_grad_pair); the wall rows' d, w and
-    cm are left as they are.
+    cm are left as they are. wall_ext: the extrapolated normal stress (sph.wall;
+    :func:`wall_stress_loop` and :func:`wall_flux_loop` must have run at this state).
     """
     ww = 2.0 * TWO_PI * r_wall if axisym else 0.0
     n = pk.shape[0]
@@ -681,7 +779,8 @@ def gradient_loop(pk, reff, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, 
                     m10 += g[6]
                     m11 += g[7]
         if n_real < n:
-            gw = _wall_gradient(pk, idx, i, nc, nall, axisym, near_axis, near_wall, r_wall, ww)
+            gw = _wall_gradient(pk, idx, i, nc, nall, axisym, near_axis, near_wall, r_wall, ww,
+                                wall_ext)
             l00 += gw[0]
             l01 += gw[1]
             l10 += gw[2]
@@ -738,9 +837,16 @@ update (sph.materials.update_material) [Pa]; the same reason as :data:`V_FLUSH`.
 
 
 @njit(cache=True, inline="always")
-def _wall_gradient(pk, idx, i, k0, k1, axisym, near_axis, near_wall, r_wall, ww):
+def _wall_gradient(pk, idx, i, k0, k1, axisym, near_axis, near_wall, r_wall, ww, wall_ext):
     """The raw gradient sums (as :func:`_grad`) of target particle i's wall neighbours
-    idx[i, k0:k1] (sph.wall), real and mirror images, each active while i presses on it."""
+    idx[i, k0:k1] (sph.wall), real and mirror images, each active while i presses on it.
+
+    wall_ext (the extrapolated normal stress, sph.wall): a direct pair gives half the image's
+    normal jump (the half conjugate to S_i,nn in the force), and i takes its share of the power
+    of the extrapolated halves of the pairs of every wall particle w whose average it is in,
+    -(W_wi / sum_j W_wj) X_w n n / (A_i w_i) (WALL_ISW, WALL_X of :func:`wall_stress_loop` and
+    :func:`wall_flux_loop`), so that the pair forces' work is exactly the stress power of the
+    strain rates they induce."""
     ri = pk[i, PK_R]
     zi = pk[i, PK_Z]
     ui = pk[i, PK_U]
@@ -752,6 +858,7 @@ def _wall_gradient(pk, idx, i, k0, k1, axisym, near_axis, near_wall, r_wall, ww)
     s2 = pk[i, PK_S_ZR]
     s3 = pk[i, PK_S_ZZ]
     acc = np.zeros(8)
+    inv_aw = 1.0 / (pk[i, PK_A] * wi)
     for kk in range(k0, k1):
         j = np.int64(idx[i, kk])
         h = hi + pk[j, PK_HH]
@@ -762,11 +869,22 @@ def _wall_gradient(pk, idx, i, k0, k1, axisym, near_axis, near_wall, r_wall, ww)
         wj = pk[j, PK_W]
         aj = pk[j, PK_A] / wi
         for side in range(-1, 2):
+            hn = 1.0
             if side < 0:
                 dxr = ri - rj
                 uw = pk[j, PK_U]
                 nr = pk[j, WALL_NR]
                 wjm = wj
+                if wall_ext:
+                    hn = 0.5
+                    d = math.sqrt(dxr * dxr + dz * dz)
+                    if d < 2.0 * h and pk[j, WALL_ISW] > 0.0:
+                        jn = -w_cubic(d, h) * pk[j, WALL_ISW] * inv_aw * pk[j, WALL_X]
+                        nz0 = pk[j, WALL_NZ]
+                        acc[0] += jn * nr * nr
+                        acc[1] += jn * nr * nz0
+                        acc[2] += jn * nr * nz0
+                        acc[3] += jn * nz0 * nz0
             else:
                 if not (near_axis if side == 0 else near_wall):
                     continue
@@ -775,10 +893,11 @@ def _wall_gradient(pk, idx, i, k0, k1, axisym, near_axis, near_wall, r_wall, ww)
                     continue
                 uw = -pk[j, PK_U]
                 nr = -pk[j, WALL_NR]
-            if not pair_active(ui, vi, uw, pk[j, PK_V], nr, pk[j, WALL_NZ], s0, s1, s2, s3):
+            if not pair_active(ui, vi, uw, pk[j, PK_V], nr, pk[j, WALL_NZ], s0, s1, s2, s3,
+                               wall_ext and side < 0, pk[j, WALL_SNN]):
                 continue
             g = wall_grad_pair(dxr, dz, h, ui, vi, uw, pk[j, PK_V], nr, pk[j, WALL_NZ],
-                               aj * 0.5 * (wi + wjm))
+                               aj * 0.5 * (wi + wjm), hn)
             for q in range(8):
                 acc[q] += g[q]
     return acc

@@ -56,6 +56,7 @@ VISCOSITY_SWITCHES = ("none", "balsara", "cullen_dehnen", "morris_monaghan")
 _ALPHA_MODES = {"cullen_dehnen": rates.SWITCH_CULLEN_DEHNEN,
                 "morris_monaghan": rates.SWITCH_MORRIS_MONAGHAN}
 SMOOTHINGS = ("area", "density")
+WALL_STRESSES = ("image", "extrapolated")
 
 SERIAL_BELOW = 2000
 """Targets with fewer particles run their loops on one thread (a parallel region costs more than
@@ -96,6 +97,10 @@ class SPHNumerics:
         (dx0_i sqrt(rho_i^0 / (pi rho_i)): its initial spacing scaled by the compression only).
     wall_viscosity: factor on the artificial viscosity between target and wall particles
         (sph.wall) [-], in [0, 1].
+    wall_stress: the normal stress of a target-wall pair (sph.wall): "image" (the target
+        particle's own, of its free-slip image) or "extrapolated" (the mean of the particle's
+        and the Shepard average of the target's normal stress around the wall particle, as in
+        Adami, Hu & Adams 2012; energy-conjugate: sph.wall, "The extrapolated normal stress").
     gradient_correction: apply the kernel-gradient correction C_i = M_i^-T to the velocity
         gradient and, conjugately, to the stress forces (sph.rates); False gives plain SPH.
     """
@@ -116,6 +121,7 @@ class SPHNumerics:
     alpha_kappa: float = 1.0
     wall_viscosity: float = 1.0
     smoothing: str = "area"
+    wall_stress: str = "image"
 
     def validate(self) -> None:
         """Raise ParameterError naming the first parameter out of range."""
@@ -131,6 +137,9 @@ class SPHNumerics:
         check_range("skin_factor", self.skin_factor, 0.0)
         check_range("r_floor", self.r_floor, 0.0, 0.5, lo_open=False)
         check_range("wall_viscosity", self.wall_viscosity, 0.0, 1.0, lo_open=False)
+        if self.wall_stress not in WALL_STRESSES:
+            raise ParameterError(f"wall_stress = {self.wall_stress!r} is not known: use one of "
+                                 f"{WALL_STRESSES}")
         if self.smoothing not in SMOOTHINGS:
             raise ParameterError(f"smoothing = {self.smoothing!r} is not known: use one of "
                                  f"{SMOOTHINGS}")
@@ -235,6 +244,7 @@ class Target:
         self.wall_area = np.ones(k)
         self.wall_dx = np.ones(k)
         self._rho_ref = float(np.mean(parts.rho))
+        self._wall_ext = k > 0 and self.numerics.wall_stress == "extrapolated"
         # smoothing = "density": hh_i = dx0_i sqrt(rho_i^0 / (pi rho_i)) (SPHNumerics)
         self._hh_coef = parts.dx0 * np.sqrt(parts.rho / math.pi)
         if k:
@@ -294,10 +304,15 @@ class Target:
     def _kinematics(self) -> None:
         self._update_neighbours()
         t0 = time.perf_counter()
+        n = self.state.x.shape[0]
+        ext = self._wall_ext
+        if ext:
+            rates.wall_stress_loop(self._pk, self.nlist.idx, self.nlist.cnt, n)
+            rates.wall_flux_loop(self._pk, self.nlist.idx, self.nlist.cnt, n)
         rates.gradient_loop(self._pk, self._reff, self.nlist.idx, self.nlist.cnt, self._axisym,
                             self._mirror, self._wall, self.r_wall, self._reach(),
                             self.numerics.gradient_correction, self._d, self._w, self._cm,
-                            self.state.x.shape[0])
+                            n, ext)
         self.timings["rates"] += time.perf_counter() - t0
 
     # ------------------------------------------------------------------ wall particles
@@ -379,6 +394,8 @@ class Target:
         self.timings["rates"] += time.perf_counter() - t0
         self._update_neighbours()
         t0 = time.perf_counter()
+        if self._wall_ext:
+            rates.wall_stress_loop(self._pk, self.nlist.idx, self.nlist.cnt, st.x.shape[0])
         if nm.viscosity_switch == "balsara":
             rates.viscosity_switch_loop(self._d, self._w, st.c, self._hh, self._pk)
         elif self._alpha_mode:
@@ -390,7 +407,7 @@ class Target:
                          float(nm.artificial_stress_n),
                          self._a_all if self.n_wall else st.a, self.devis, self.mumax,
                          self._avis, self.deas, n, self.awall, nm.wall_viscosity,
-                         self.dewall)
+                         self.dewall, self._wall_ext)
         if self.n_wall:
             st.a[...] = self._a_all[:n]
         self.timings["rates"] += time.perf_counter() - t0

@@ -166,10 +166,10 @@ def test_subnormal_tails_are_flushed():
     assert p[3] == pytest.approx(mat.bulk_modulus * 1e-6, rel=1e-6)
 
 
-def _with_wall(geometry, seed):
+def _with_wall(geometry, seed, wall_stress="image"):
     """The disordered block with a few layers of wall particles (sph.wall) below its bottom row,
     a wall moving at random velocities and tilted normals; all pairs active (every target
-    particle presses on the wall: compressive random stress)."""
+    particle presses on the wall: compressive random stress); wall_stress as SPHNumerics."""
     mat, parts = _disordered(geometry, seed=seed, nr=8, nz=8)
     _random_state(parts, seed=seed + 1)
     parts.p[:] = np.abs(parts.p) + 2e8              # compressive: n . S . n < 0 for every pair
@@ -180,18 +180,21 @@ def _with_wall(geometry, seed):
     nw = np.column_stack([np.sin(ang), np.cos(ang)])  # outward normal, towards the target (+z)
     vw = rng.normal(0.0, 3.0, (k, 2))
     bnd = Boundary() if geometry == "axisymmetric" else Boundary(axis="free")
-    tgt = Target(parts, mat, numerics=SPHNumerics(c_l=0.0, c_q=0.0), boundary=bnd,
-                 geometry=geometry, wall=(xw, vw, nw, np.full(k, DX * DX), np.full(k, DX)))
+    tgt = Target(parts, mat, numerics=SPHNumerics(c_l=0.0, c_q=0.0, wall_stress=wall_stress),
+                 boundary=bnd, geometry=geometry,
+                 wall=(xw, vw, nw, np.full(k, DX * DX), np.full(k, DX)))
     return tgt, vw
 
 
+@pytest.mark.parametrize("wall_stress", ["image", "extrapolated"])
 @pytest.mark.parametrize("geometry", ["axisymmetric", "planar"])
-def test_wall_pairs_conserve_momentum_and_are_conjugate(geometry):
+def test_wall_pairs_conserve_momentum_and_are_conjugate(geometry, wall_stress):
     """Target-wall pairs (sph.wall): the wall particles' forces are minus the forces on the
     target (z exactly; r too in planar without mirrors), and the pair forces do exactly the
     work of the stress on the strain rate they induce: sum m a . v + sum F_w . V_w =
-    -sum V sigma : d, mirror images included."""
-    tgt, vw = _with_wall(geometry, seed=11)
+    -sum V sigma : d, mirror images included; with the extrapolated normal stress, the share
+    of its power that goes to the particles around each wall particle included."""
+    tgt, vw = _with_wall(geometry, seed=11, wall_stress=wall_stress)
     d, _ = tgt.strain_rates()
     tgt.compute_rates()
     st = tgt.state
@@ -210,6 +213,35 @@ def test_wall_pairs_conserve_momentum_and_are_conjugate(geometry):
                                          + sig[:, 2] * d[:, 2] + 2 * sig[:, 3] * d[:, 3])))
     scale = float(np.sum(np.abs(f_t * st.v))) + float(np.sum(np.abs(f_w * vw)))
     assert abs(power + work) < 1e-11 * scale
+
+
+def test_extrapolated_wall_stress_is_the_image_under_a_uniform_stress():
+    """numerics.wall_stress = "extrapolated" (sph.wall): under a uniform stress (no gradient
+    correction, so S_j = sigma for every particle) the Shepard average around each wall
+    particle is that stress, and the wall forces are the image's to round-off; with the random
+    stress of the disordered block they differ."""
+    forces = {}
+    for mode in ("image", "extrapolated"):
+        mat = paper_elastic()
+        parts = block(8 * DX, 6 * DX, DX, mat, "planar")
+        parts.p[:] = 3e8
+        parts.s[:, 0], parts.s[:, 1], parts.s[:, 2], parts.s[:, 3] = 4e7, -1e7, -3e7, 2e7
+        parts.v[:, 1] = -5.0
+        tgt = Target(parts, mat, numerics=SPHNumerics(gradient_correction=False,
+                                                      wall_stress=mode),
+                     boundary=Boundary(axis="free"), geometry="planar",
+                     wall=flat_wall(8 * DX, DX))
+        tgt.compute_rates()
+        forces[mode] = tgt.wall_forces().copy()
+    scale = np.abs(forces["image"]).sum()
+    assert scale > 0.0
+    assert np.abs(forces["image"] - forces["extrapolated"]).sum() < 1e-12 * scale
+    f_img = _with_wall("axisymmetric", seed=5)[0]
+    f_ext = _with_wall("axisymmetric", seed=5, wall_stress="extrapolated")[0]
+    f_img.compute_rates()
+    f_ext.compute_rates()
+    diff = np.abs(f_img.wall_forces() - f_ext.wall_forces()).sum()
+    assert diff > 1e-3 * np.abs(f_img.wall_forces()).sum()
 
 
 def test_wall_static_pressure_holds_a_particle_row():

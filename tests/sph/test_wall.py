@@ -19,17 +19,25 @@ DX = 1e-3
 W = 8 * DX          # column radius [m]
 H = 40 * DX         # column length [m]
 C_L = 3831.0        # the paper's elastic longitudinal wave speed [m/s] (helpers.paper_elastic)
-#: the scenes' numerics, no wall viscosity (the wall alone must hold the column)
-NUMERICS = SPHNumerics(viscosity_switch="cullen_dehnen", smoothing="density", wall_viscosity=0.0)
+#: the scenes' numerics, no wall viscosity (the wall alone must hold the column); every test
+#: runs with both of the wall's stresses (sph.wall: the target particle's image, or the stress
+#: extrapolated to the wall particle)
+WALL_STRESSES = ("image", "extrapolated")
 
 
-def _strike(mat, v0, t_end):
+def _numerics(wall_stress):
+    return SPHNumerics(viscosity_switch="cullen_dehnen", smoothing="density", wall_viscosity=0.0,
+                       wall_stress=wall_stress)
+
+
+def _strike(mat, v0, t_end, wall_stress):
     """Run the column onto the wall until t_end [s]; returns (target, ring forces on the
     wall (steps,) [N], the lowest particle z seen at any step [m])."""
     parts = block(W, H, DX, mat)
     parts.v[:, 1] = -v0
     wall = flat_wall(W, DX)
-    tgt = Target(parts, mat, numerics=NUMERICS, boundary=Boundary(outer="confined"), wall=wall)
+    tgt = Target(parts, mat, numerics=_numerics(wall_stress), boundary=Boundary(outer="confined"),
+                 wall=wall)
     forces, zmin = [], np.inf
     while tgt.t < t_end:
         tgt.step()
@@ -39,13 +47,14 @@ def _strike(mat, v0, t_end):
     return tgt, np.array(forces), zmin
 
 
-def test_wall_stops_an_elastic_column_with_the_acoustic_traction():
+@pytest.mark.parametrize("wall_stress", WALL_STRESSES)
+def test_wall_stops_an_elastic_column_with_the_acoustic_traction(wall_stress):
     """50 m/s (strain 1.3 %): the mean wall force over the last fifth of the run (the wave has
     reflected and run 0.6 H back) within 2 % of rho c_L v0 pi W^2 (the small-strain answer; the
     finite strain and the front's ringing are each below 1.5 %); no centre closer to the wall
     than a quarter spacing; the column behind the wall at rest to 1 % of v0."""
     v0 = 50.0
-    tgt, f, zmin = _strike(paper_elastic(), v0, 0.8 * H / C_L)
+    tgt, f, zmin = _strike(paper_elastic(), v0, 0.8 * H / C_L, wall_stress)
     ref = paper_elastic().rho0 * C_L * v0 * np.pi * W ** 2
     assert np.mean(f[int(0.8 * len(f)):]) == pytest.approx(ref, rel=0.02)
     assert zmin > 0.25 * DX
@@ -54,17 +63,19 @@ def test_wall_stops_an_elastic_column_with_the_acoustic_traction():
     assert abs(float(v[near, 1].mean())) < 0.01 * v0
 
 
-def test_wall_alone_keeps_hjc_concrete_out_at_670():
+@pytest.mark.parametrize("wall_stress", WALL_STRESSES)
+def test_wall_alone_keeps_hjc_concrete_out_at_670(wall_stress):
     """The paper's HJC concrete at 670 m/s (about 5 GPa behind the reflected shock), the wall
     particles alone: no particle centre may cross the wall's surface z = 0. (With the
     normal-only wall pair of earlier versions the unbalanced hoop force drove particles next to
     the axis sideways at 300-700 m/s and through the wall, the lowest centre 5.5 dx inside it;
     the planar column was held. Now the lowest centre stays about 0.35 dx above the wall.)"""
-    _, _, zmin = _strike(song_cai_2003(), 670.0, 0.8 * H / C_L)
+    _, _, zmin = _strike(song_cai_2003(), 670.0, 0.8 * H / C_L, wall_stress)
     assert zmin > 0.0
 
 
-def test_wall_row_balances_the_hoop_force():
+@pytest.mark.parametrize("wall_stress", WALL_STRESSES)
+def test_wall_row_balances_the_hoop_force(wall_stress):
     """A compressed elastic column at rest on the wall (uniform pressure p = 3.2 GPa, confined,
     axisymmetric): a uniform stress is an equilibrium, so the radial force on each ring is a
     discretisation error. The rings next to the wall must balance their hoop force
@@ -76,7 +87,7 @@ def test_wall_row_balances_the_hoop_force():
     parts = block(W, 20 * DX, DX, mat)
     parts.rho[:] *= 1.2
     parts.m[:] *= 1.2
-    tgt = Target(parts, mat, numerics=NUMERICS, boundary=Boundary(outer="confined"),
+    tgt = Target(parts, mat, numerics=_numerics(wall_stress), boundary=Boundary(outer="confined"),
                  wall=flat_wall(W, DX))
     tgt.step()                       # the first step sets the stress from the density
     t1, v1 = tgt.t, tgt.state.v.copy()
