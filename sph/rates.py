@@ -108,7 +108,7 @@ WALL_NZ = PK_AS_ZZ   # a real row gives the artificial stress (wall rows have no
 # a wall row does not use otherwise:
 WALL_SNN = PK_S_RR   # n.S.n of the target stress extrapolated to it [Pa] (wall_stress_loop)
 WALL_ISW = PK_AS_RZ  # 1 / sum_j W_wj, the normalisation of that average [m^2] (0: no neighbour)
-WALL_X = PK_S_RZ     # X_w, the power sum of its direct pairs [m^5/s] (wall_flux_loop)
+WALL_X = PK_S_RZ     # X_w, the power sum of its direct pairs [m^3/s] (wall_flux_loop)
 
 
 @njit(cache=True, parallel=True)
@@ -155,7 +155,7 @@ def wall_stress_loop(pk, idx, cnt, n_real):
 def wall_flux_loop(pk, idx, cnt, n_real):
     """The power sum X_w = sum_f A_f A_w om_fw g_n (v_f - V_w).n of each wall row w's active
     direct pairs (g = grad_f W(x_f - x_w), g_n = g.n, om_fw = (w_f + w_w) / 2) into WALL_X
-    [m^5/s]: the power of the extrapolated halves of w's pairs is S_w,nn X_w, which the strain
+    [m^3/s]: the power of the extrapolated halves of w's pairs is S_w,nn X_w, which the strain
     rates of the particles that make up S_w give back (:func:`_wall_gradient`; sph.wall).
     Call after :func:`wall_stress_loop` at the same state; own rows only."""
     n = pk.shape[0]

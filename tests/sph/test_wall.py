@@ -8,6 +8,7 @@ elastic column at small strain). The question for the penetration runs is whethe
 alone keeps particle centres out of the body.
 """
 
+import numba
 import numpy as np
 import pytest
 
@@ -97,3 +98,29 @@ def test_wall_row_balances_the_hoop_force(wall_stress):
     row = x[:, 1] < DX
     hoop = p[row] / (rho[row] * x[row, 0])
     assert np.all(np.abs(a_r[row]) < 0.1 * hoop)
+
+
+@pytest.mark.parametrize("wall_stress", WALL_STRESSES)
+def test_wall_results_do_not_depend_on_thread_count(wall_stress):
+    """40 steps of the HJC column striking the wall at 670 m/s with 1 and with 2 numba threads:
+    bit-identical states and wall forces (the wall's loops write only their own rows)."""
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 numba threads")
+    old = numba.get_num_threads()
+    out = []
+    try:
+        for nt in (1, 2):
+            numba.set_num_threads(nt)
+            parts = block(W, H, DX, song_cai_2003())
+            parts.v[:, 1] = -670.0
+            tgt = Target(parts, song_cai_2003(), numerics=_numerics(wall_stress),
+                         boundary=Boundary(outer="confined"), wall=flat_wall(W, DX))
+            tgt.serial_below = 0                 # use the threads even for this small target
+            for _ in range(40):
+                tgt.step()
+            out.append((tgt.get_state(), tgt.wall_forces().copy()))
+    finally:
+        numba.set_num_threads(old)
+    for k in out[0][0]:
+        np.testing.assert_array_equal(out[0][0][k], out[1][0][k], err_msg=k)
+    np.testing.assert_array_equal(out[0][1], out[1][1])
