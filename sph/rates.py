@@ -108,18 +108,23 @@ WALL_NZ = PK_AS_ZZ   # a real row gives the artificial stress (wall rows have no
 # a wall row does not use otherwise:
 WALL_SNN = PK_S_RR   # n.S.n of the target stress extrapolated to it [Pa] (wall_stress_loop)
 WALL_ISW = PK_AS_RZ  # 1 / sum_j W_wj, the normalisation of that average [m^2] (0: no neighbour)
-WALL_X = PK_S_RZ     # X_w, the power sum of its direct pairs [m^3/s] (wall_flux_loop)
+WALL_X = PK_S_RZ     # X_w, the power sum of its direct pairs [m^3/s] (wall_stress_loop)
 
 
 @njit(cache=True, parallel=True)
-def wall_stress_loop(pk, idx, cnt, n_real):
+def wall_stress_loop(pk, idx, cnt, n_real, flux):
     """The target's normal stress extrapolated to each wall row w (sph.wall, "The extrapolated
     normal stress"): the Shepard average S_w,nn = sum_j W_wj n.S_j.n / sum_j W_wj over its
     target neighbours j within 2 h_wj (direct pairs, no mirror images; W the cubic spline,
     S_j = sigma_j C_j as packed by :func:`prepare_loop`, n the wall's normal) into WALL_SNN
-    [Pa], and 1 / sum_j W_wj into WALL_ISW [m^2] (both 0 without a neighbour). Call after the
-    neighbour list and the target rows are current; each wall row is written by its own
-    iteration."""
+    [Pa], and 1 / sum_j W_wj into WALL_ISW [m^2] (both 0 without a neighbour).
+
+    flux (the strain-rate pass): also the power sum X_w = sum_f A_f A_w om_fw g_n (v_f - V_w).n
+    of w's active direct pairs (g = grad_f W(x_f - x_w), g_n = g.n, om_fw = (w_f + w_w) / 2)
+    into WALL_X [m^3/s]: the power of the extrapolated halves of w's pairs is S_w,nn X_w, which
+    the strain rates of the particles that make up S_w give back (:func:`_wall_gradient`).
+    Call after the neighbour list and the target rows are current; each wall row is written by
+    its own iteration."""
     n = pk.shape[0]
     for i in prange(n_real, n):
         nr = pk[i, WALL_NR]
@@ -149,22 +154,8 @@ def wall_stress_loop(pk, idx, cnt, n_real):
         else:
             pk[i, WALL_SNN] = 0.0
             pk[i, WALL_ISW] = 0.0
-
-
-@njit(cache=True, parallel=True)
-def wall_flux_loop(pk, idx, cnt, n_real):
-    """The power sum X_w = sum_f A_f A_w om_fw g_n (v_f - V_w).n of each wall row w's active
-    direct pairs (g = grad_f W(x_f - x_w), g_n = g.n, om_fw = (w_f + w_w) / 2) into WALL_X
-    [m^3/s]: the power of the extrapolated halves of w's pairs is S_w,nn X_w, which the strain
-    rates of the particles that make up S_w give back (:func:`_wall_gradient`; sph.wall).
-    Call after :func:`wall_stress_loop` at the same state; own rows only."""
-    n = pk.shape[0]
-    for i in prange(n_real, n):
-        nr = pk[i, WALL_NR]
-        nz = pk[i, WALL_NZ]
-        ri = pk[i, PK_R]
-        zi = pk[i, PK_Z]
-        hi = pk[i, PK_HH]
+        if not flux:
+            continue
         uw = pk[i, PK_U]
         vw = pk[i, PK_V]
         wi = pk[i, PK_W]
@@ -705,7 +696,7 @@ def gradient_loop(pk, reff, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, 
     each sorted row) contribute the velocity jump of i's free-slip image in the wall while i
     presses on it (:func:`_wall_gradient`, sph.wall.wall_grad_pair); the wall rows' d, w and
     cm are left as they are. wall_ext: the extrapolated normal stress (sph.wall;
-    :func:`wall_stress_loop` and :func:`wall_flux_loop` must have run at this state).
+    the flux pass of :func:`wall_stress_loop` must have run at this state).
     """
     ww = 2.0 * TWO_PI * r_wall if axisym else 0.0
     n = pk.shape[0]
@@ -844,8 +835,7 @@ def _wall_gradient(pk, idx, i, k0, k1, axisym, near_axis, near_wall, r_wall, ww,
     wall_ext (the extrapolated normal stress, sph.wall): a direct pair gives half the image's
     normal jump (the half conjugate to S_i,nn in the force), and i takes its share of the power
     of the extrapolated halves of the pairs of every wall particle w whose average it is in,
-    -(W_wi / sum_j W_wj) X_w n n / (A_i w_i) (WALL_ISW, WALL_X of :func:`wall_stress_loop` and
-    :func:`wall_flux_loop`), so that the pair forces' work is exactly the stress power of the
+    -(W_wi / sum_j W_wj) X_w n n / (A_i w_i) (WALL_ISW, WALL_X of :func:`wall_stress_loop`), so that the pair forces' work is exactly the stress power of the
     strain rates they induce."""
     ri = pk[i, PK_R]
     zi = pk[i, PK_Z]

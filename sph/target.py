@@ -307,8 +307,7 @@ class Target:
         n = self.state.x.shape[0]
         ext = self._wall_ext
         if ext:
-            rates.wall_stress_loop(self._pk, self.nlist.idx, self.nlist.cnt, n)
-            rates.wall_flux_loop(self._pk, self.nlist.idx, self.nlist.cnt, n)
+            rates.wall_stress_loop(self._pk, self.nlist.idx, self.nlist.cnt, n, True)
         rates.gradient_loop(self._pk, self._reff, self.nlist.idx, self.nlist.cnt, self._axisym,
                             self._mirror, self._wall, self.r_wall, self._reach(),
                             self.numerics.gradient_correction, self._d, self._w, self._cm,
@@ -395,7 +394,8 @@ class Target:
         self._update_neighbours()
         t0 = time.perf_counter()
         if self._wall_ext:
-            rates.wall_stress_loop(self._pk, self.nlist.idx, self.nlist.cnt, st.x.shape[0])
+            rates.wall_stress_loop(self._pk, self.nlist.idx, self.nlist.cnt, st.x.shape[0],
+                                   False)
         if nm.viscosity_switch == "balsara":
             rates.viscosity_switch_loop(self._d, self._w, st.c, self._hh, self._pk)
         elif self._alpha_mode:
