@@ -20,8 +20,8 @@ Question
 Command
     ``.venv/bin/python examples/backstop_lining.py [--velocity 670] [--dx 0.002]
     [--times 100,300,500] [--window 40] [--set key=value ...]`` (one run in this process up to
-    the last time, no files; about 1.5 min at 2 mm and 10 min at 1 mm on one loaded core for
-    300 us; ``--smoke``: 3 mm, one window at 20 us).
+    the last time, no files; measured on one core at load 2-3: 24 s at 3 mm and 76 s at 2 mm
+    to 500 us, 245 s at 1 mm to 300 us; ``--smoke``: 3 mm, one window at 20 us).
 
 Output
     A Markdown table on stdout, one row per time, and the hoop stretch 2 R / dx of the ring
