@@ -42,14 +42,16 @@ held as the planar one, and at 670 m/s and 2 mm the wall particles carry 83 % of
 projectile's axial impulse instead of 20 % (examples/contact_split.py, docs/results.md).
 
 A pair takes part only while f presses on the wall (n . S_f . n < 0) or approaches it (no
-adhesion: a gap may open).
+adhesion: a gap may open). The rows hold the wall's velocity and normal (sph.rates.wall_rows_loop,
+columns WALL_NR, WALL_NZ of sph.rates, the artificial-stress columns, unused
+by wall rows); wall-wall pairs are skipped.
 
 The extrapolated normal stress (``SPHNumerics.wall_stress = "extrapolated"``; the default is
 the image above). The image pair pushes f with f's own normal stress, so a particle whose own
 stress is tensile or nil is not pushed by the wall, whatever presses on it from behind. The
 tunnel's lining is made of such particles: a ring that started next to the axis, at r0 = dx/2,
 is stretched 2 R / dx times round the hoop when the nose pushes it out to the projectile's
-radius R, and its density falls to 0.07 / 0.035 / 0.015 rho0 at 2 / 1.5 / 1 mm
+radius R, and its density falls to 0.066 / 0.035 / 0.016 rho0 at 2 / 1.5 / 1 mm
 (examples/backstop_lining.py); the material behind it then loads the penalty backstop instead
 of the wall (docs/results.md, "Who loads the backstop"). With this option the pair's normal
 stress is the mean of f's and the target's normal stress extrapolated to the wall particle w,
@@ -62,9 +64,8 @@ the strain rate ``-(W_wj / sum_k W_wk) X_w n n / (A_j w_j)``; the work of the pa
 then exactly the stress power of the strain rates they induce (tests/sph/test_rates.py). The
 tangential (hoop-balance) term keeps f's own S_tt: with it averaged too, the near-wall rows of
 the elastic column of tests/sph/test_wall.py rang at 20 m/s and the wall force was 6 % high.
-Mirror-image pairs (near the axis) keep the image. The rows hold the wall's velocity and normal (sph.rates.wall_rows_loop,
-columns WALL_NR, WALL_NZ of sph.rates, the artificial-stress columns, unused
-by wall rows); wall-wall pairs are skipped.
+Mirror-image pairs (near the axis) keep the image. The extrapolated values live in columns a
+wall row does not use otherwise (sph.rates.WALL_SNN, WALL_ISW, WALL_X).
 """
 
 import math
@@ -100,8 +101,8 @@ def wall_pair(dxr, dz, h, uf, vf, uw, vw, nr, nz, p0, p1, p2, p3, ext, bnn, wsum
     the wall's velocity [m/s]; (nr, nz) the wall's unit outward normal; p0..p3 the stress
     bracket 2 om S_f (rr, rz, zr, zz) [Pa m] (the image's is its reflection, module docstring);
     ext: the normal part carries om (S_f,nn + S_w,nn) instead, bnn = 2 om S_w,nn [Pa m] the
-    extrapolated wall stress (module docstring); wsum = w_f + w_w [m]; a_eta = A_w / eta_f [m^3/kg] (the wall's side passes A_f / eta_w and
-    takes minus the acceleration); rho_f, c_f the target particle's density and sound speed;
+    extrapolated wall stress (module docstring); wsum = w_f + w_w [m]; a_eta = A_w / eta_f
+    [m^3/kg] (the wall's side passes A_f / eta_w and takes minus the acceleration); rho_f, c_f the target particle's density and sound speed;
     c_l, c_q, eps eqs. (8)-(9).
     Returns (a_r, a_z [m/s^2], de [W/kg], |mu| [m/s]).
     """
