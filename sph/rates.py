@@ -848,7 +848,7 @@ def _wall_gradient(pk, idx, i, k0, k1, axisym, near_axis, near_wall, r_wall, ww,
     s2 = pk[i, PK_S_ZR]
     s3 = pk[i, PK_S_ZZ]
     acc = np.zeros(8)
-    inv_aw = 1.0 / (pk[i, PK_A] * wi)
+    inv_aw = 1.0 / (pk[i, PK_A] * wi) if wall_ext else 0.0
     for kk in range(k0, k1):
         j = np.int64(idx[i, kk])
         h = hi + pk[j, PK_HH]
