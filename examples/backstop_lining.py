@@ -42,7 +42,7 @@ import numpy as np
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from examples.common import machine_note, markdown_table  # noqa: E402
+from examples.common import machine_note, markdown_table, wall_simulation  # noqa: E402
 
 #: the classes of the contact particle's density rho / rho0 [-]: [0, 0.3), [0.3, 0.6), ...
 DENSITY_BINS = (0.0, 0.3, 0.6, 0.9, 1.1, np.inf)
@@ -66,12 +66,7 @@ def run(scene, times: Sequence[float], window: int = 40) -> list[dict[str, Any]]
     with ``t_s``, ``depth_m`` and ``velocity_m_s`` at the window's end, and the window's
     impulses on the body [N s] (``backstop_impulse_n_s``, ``wall_impulse_n_s``; their sum is
     its ``momentum_loss_n_s``)."""
-    from coupling.simulation import Simulation
-
-    sim = Simulation(scene)
-    if sim.wall is None:
-        raise SystemExit("this scene has no wall particles (numerics.wall resolved to "
-                         "'penalty'): use a finer target.dx or numerics.wall = 'particles'")
+    sim = wall_simulation(scene)
     rho0 = float(sim.target.material.rho0)
     r0 = sim.target.state.x[:, 0].copy()
     n_cls = len(DENSITY_BINS) - 1
@@ -98,8 +93,9 @@ def run(scene, times: Sequence[float], window: int = 40) -> list[dict[str, Any]]
             force += f_cls
             count += np.bincount(k, minlength=n_cls)
             f_wall = sim.wall.nodal_forces(sim.target.wall_forces(), len(sim.body.surface().x))
-            wall -= float(f_wall[:, 1].sum())
-            imp += sim.dt_last * np.array([f_cls.sum(), -float(f_wall[:, 1].sum())])
+            f_wall_z = -float(f_wall[:, 1].sum())       # against the motion
+            wall += f_wall_z
+            imp += sim.dt_last * np.array([f_cls.sum(), f_wall_z])
             ratios.append(q)
             stretch.append(s.x[act, 0] / np.maximum(r0[act], 1e-12))
         q_all = np.concatenate(ratios)

@@ -70,6 +70,19 @@ def machine_note() -> str:
     return f"{os.cpu_count()} cores, load {la[0]:.2f}/{la[1]:.2f}/{la[2]:.2f}"
 
 
+def wall_simulation(scene):
+    """A :class:`coupling.simulation.Simulation` of ``scene``, which must resolve to wall
+    particles (the studies of the wall and its backstop); SystemExit with a one-line reason
+    otherwise."""
+    from coupling.simulation import Simulation
+
+    sim = Simulation(scene)
+    if sim.wall is None:
+        raise SystemExit("this scene has no wall particles (numerics.wall resolved to "
+                         "'penalty'): use a finer target.dx or numerics.wall = 'particles'")
+    return sim
+
+
 def reference_depth(scene, velocity: float | np.ndarray) -> float | np.ndarray:
     """Forrestal's depth [m] at ``velocity`` [m/s] for the scene's projectile (mass, diameter,
     CRH) and target (density, strength): ``coupling.reference.forrestal_depth``."""

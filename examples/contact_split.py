@@ -37,7 +37,7 @@ import numpy as np
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from examples.common import machine_note, markdown_table  # noqa: E402
+from examples.common import machine_note, markdown_table, wall_simulation  # noqa: E402
 
 ZONES = ("nose 0-1/4", "nose 1/4-1/2", "nose 1/2-3/4", "nose 3/4-1", "shank", "rear face")
 OVERRIDES = {"output.frames": 0, "output.render": False, "numerics.threads": 1,
@@ -60,12 +60,7 @@ def run(scene, depth_bin: float = 0.06, n_bins: int = 6) -> dict[str, Any]:
     docstring). Returns ``{"penalty": (6, n_bins), "wall": (6, n_bins)}`` arrays [N s] (the
     impulse on the projectile against its motion, positive), the summary, the final status,
     the wall time [s] and the projectile's axial momentum loss [N s] (the two impulses' sum)."""
-    from coupling.simulation import Simulation
-
-    sim = Simulation(scene)
-    if sim.wall is None:
-        raise SystemExit("this scene has no wall particles (numerics.wall resolved to "
-                         "'penalty'): use a finer target.dx or numerics.wall = 'particles'")
+    sim = wall_simulation(scene)
     l_nose = scene.projectile.nose_length()
     length = float(scene.projectile.length)
     out = {"penalty": np.zeros((len(ZONES), n_bins)), "wall": np.zeros((len(ZONES), n_bins))}
