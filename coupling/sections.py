@@ -236,7 +236,10 @@ class NumericsSpec:
     otherwise; :mod:`coupling.sizing`), ``"particles"`` (wall particles in the projectile that
     the SPH equations see, sph/wall.py, with the penalty contact as the backstop of the
     pointed tip; docs/sph.md) or ``"penalty"`` (the penalty contact alone); wall_viscosity [-]
-    (factor on the artificial viscosity of target-wall pairs); wall_stress ``"image"``
+    (factor on the artificial viscosity of target-wall pairs); wall_density [-] (wall particles
+    per target spacing along the projectile's surface, 1-8; default 1, the target's lattice
+    continued into the wall; more makes the wall smoother along the surface, coupling.wall,
+    docs/results.md "The wall's layout"); wall_stress ``"image"``
     (default: a target-wall pair's normal stress is the target particle's own) or
     ``"extrapolated"`` (the mean of it and the target's normal stress averaged around the wall
     particle, so that the load of the material behind a hoop-stretched lining ring reaches
@@ -265,6 +268,7 @@ class NumericsSpec:
     wall_viscosity: float = _key(0.0, lo=0.0, hi=1.0)
     smoothing: str = _key("density", kind="choice", choices=("area", "density"))
     wall_stress: str = _key("image", kind="choice", choices=("image", "extrapolated"))
+    wall_density: int = _key(1, kind="int", lo=1, hi=8)
     friction: float = _key(0.0, lo=0.0, hi=2.0)
     friction_v_reg: float | str = _key(AUTO, dim="velocity", lo=0.0, hi=5000.0, lo_open=True,
                                        auto=True)

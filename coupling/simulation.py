@@ -129,7 +129,8 @@ class Simulation:
             from .wall import BodyWall
 
             self.wall = BodyWall(self.body.surface(), dx=float(scene.target.dx),
-                                 spread=not self.body.rigid)
+                                 spread=not self.body.rigid,
+                                 density=scene.numerics.wall_density)
         wall = None
         if self.wall is not None:
             wall = (*self.wall.kinematics(self.body.surface()), self.wall.area, self.wall.dx)

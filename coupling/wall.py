@@ -130,14 +130,20 @@ class BodyWall:
     """The wall particles of one body (module docstring).
 
     surface: the body's ``fem.Surface`` where it is placed; dx: the spacing [m] (the target's
-    finest). Attributes: ``seg`` (K,) segment index, ``t`` (K,) position on it [-], ``depth``
+    finest); density: wall particles per spacing along the surface (1: spaced dx, as the
+    target's lattice; m: spaced dx / m, each with 1/m of the area, the layers' depths and the
+    rows' smoothing length unchanged; ``numerics.wall_density``, docs/results.md). Attributes: ``seg`` (K,) segment index, ``t`` (K,) position on it [-], ``depth``
     (K,) [m], ``area`` (K,) [m^2], ``dx`` (K,) [m]; ``a``, ``b`` (K,) the segment's nodes.
     spread: the patch weights of a deformable body (module docstring) instead of the point
     weights of the attachment point.
     """
 
-    def __init__(self, surface, dx: float, layers=LAYERS, spread: bool = False) -> None:
+    def __init__(self, surface, dx: float, layers=LAYERS, spread: bool = False,
+                 density: int = 1) -> None:
         dx = float(dx)
+        density = int(density)
+        if density < 1:
+            raise ValueError(f"density = {density}: the wall particles per spacing must be >= 1")
         x = np.asarray(surface.x, dtype=np.float64)
         segs = np.asarray(surface.segments, dtype=np.int64)
         nrm = segment_normals(x, segs)
@@ -148,7 +154,7 @@ class BodyWall:
             length = np.hypot(*(xb - xa).T)
             cum = np.concatenate([[0.0], np.cumsum(length)])
             total = cum[-1]
-            n_s = max(1, int(round(total / dx)))
+            n_s = max(1, int(round(total * density / dx)))
             ds = total / n_s
             s = (np.arange(n_s) + 0.5) * ds
             q = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(chain) - 1)

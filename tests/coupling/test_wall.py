@@ -87,6 +87,34 @@ def test_first_layer_area_is_the_shank_strip(surface):
                                                 rel=0.02)
 
 
+@pytest.mark.parametrize("density", [2, 4])
+def test_wall_density_divides_the_spacing_along_the_surface_not_the_area(surface, density):
+    """``numerics.wall_density = m``: along the shank the first layer's particles are dx / m
+    apart at the same depth and its area per unit length is still dx (the same strip); the
+    first layer's and the whole wall's areas are the density-1 ones within 2 % (measured
+    0.2-1.6 % on this 30.5 mm rod at 2 mm); density 1 is the default layout to the bit."""
+    dx = 2e-3
+    base = BodyWall(surface, dx)
+    np.testing.assert_array_equal(BodyWall(surface, dx, density=1).area, base.area)
+    w = BodyWall(surface, dx, density=density)
+    x, _, _ = w.kinematics(surface)
+    assert set(np.round(w.depth / dx, 6)) <= set(LAYERS)
+    r_shank = forrestal_1996().diameter / 2
+    first = (w.depth == LAYERS[0] * dx) & (np.abs(x[:, 0] - (r_shank - 0.5 * dx)) < 1e-9)
+    z = np.sort(x[first, 1])
+    assert np.median(np.diff(z)) == pytest.approx(dx / density, rel=0.02)
+    assert w.area[first].sum() == pytest.approx(dx * (z[-1] - z[0] + np.median(np.diff(z))),
+                                                rel=0.02)
+    own_b = (base.depth == LAYERS[0] * dx) & ~base.flip
+    own_w = (w.depth == LAYERS[0] * dx) & ~w.flip
+    assert w.area[own_w].sum() == pytest.approx(base.area[own_b].sum(), rel=0.02)
+    # the deeper layers end near the tip at other points (a sampling of the ends), the whole
+    # wall's area stays
+    assert w.area.sum() == pytest.approx(base.area.sum(), rel=0.02)
+    with pytest.raises(ValueError, match="density"):
+        BodyWall(surface, dx, density=0)
+
+
 def test_nodal_forces_keep_the_sums(surface):
     w = BodyWall(surface, 2e-3)
     rng = np.random.default_rng(3)
