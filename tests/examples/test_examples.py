@@ -355,7 +355,15 @@ def test_contact_split_impulses_add_up_to_the_momentum_loss():
     assert l_n == pytest.approx(21.4e-3, rel=1e-2)   # CRH 3, d = 12.9 mm
     x = np.array([[0.0, 0.0], [0.005, -0.3 * l_n], [0.00645, -0.05], [0.004, -0.0889]])
     assert contact_split.zones(x, 0.0, l_n, 0.0889).tolist() == [0, 1, 4, 5]
+    assert contact_split.zones(x, 0.0, l_n, 0.0889, nose_parts=8).tolist() == [0, 2, 8, 9]
     assert "penalty" in contact_split.markdown(res, 0.06)
+    # the mean force of a bin is its impulse over the time the nose spent in it
+    assert res["time"].sum() == pytest.approx(3e-5, rel=0.02)
+    assert "mean axial force" in contact_split.markdown(res, 0.06)
+    fine = contact_split.run(scene, nose_parts=8)
+    assert fine["penalty"].shape[0] == 10
+    np.testing.assert_allclose(fine["penalty"].sum(axis=0), pen.sum(axis=0), rtol=1e-12,
+                               atol=1e-12)      # the same run, cut finer
 
 
 def test_backstop_lining_splits_the_backstop_force_by_density():
