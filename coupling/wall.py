@@ -32,6 +32,12 @@ blunted. A rigid body keeps the point weights: only the resultant moves it, and 
 the same to the bit. The penalty backstop (coupling.contact) spreads a deformable body's
 forces with the same weights (coupling.contact.patch_weights), on the current surface.
 
+``density = m`` (``numerics.wall_density``) spaces them dx / m along the surface instead, at the
+same depths and with the same smoothing length: the same quadrature of the body's region, with
+a smaller ripple along the surface (the default m = 1 leaves a spurious axial force on the
+straight shank, 9 / 3 / 2 % of the projectile's momentum at 3 / 2 / 1.5 mm, and holds the depth
+about 4 % short of the dense wall's at every spacing; docs/results.md, "The wall's layout").
+
 Each particle's area in the r-z plane is dx times its spacing along its own layer (the offset
 curves of a convex nose are shorter than the surface: the area shrinks with the layer's depth).
 Particles outside the body or closer than 0.7 delta to another part of the surface (thin walls,
