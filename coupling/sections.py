@@ -238,8 +238,9 @@ class NumericsSpec:
     pointed tip; docs/sph.md) or ``"penalty"`` (the penalty contact alone); wall_viscosity [-]
     (factor on the artificial viscosity of target-wall pairs); wall_density [-] (wall particles
     per target spacing along the projectile's surface, 1-8; default 1, the target's lattice
-    continued into the wall; more makes the wall smoother along the surface, coupling.wall,
-    docs/results.md "The wall's layout"); wall_stress ``"image"``
+    continued into the wall; m spaces them dx / m, each with 1/m of the area and a smoothing
+    length 1/sqrt(m) of the default's, coupling.wall, docs/results.md "The wall's layout");
+    wall_stress ``"image"``
     (default: a target-wall pair's normal stress is the target particle's own) or
     ``"extrapolated"`` (the mean of it and the target's normal stress averaged around the wall
     particle, so that the load of the material behind a hoop-stretched lining ring reaches

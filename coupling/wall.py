@@ -33,10 +33,13 @@ the same to the bit. The penalty backstop (coupling.contact) spreads a deformabl
 forces with the same weights (coupling.contact.patch_weights), on the current surface.
 
 ``density = m`` (``numerics.wall_density``) spaces them dx / m along the surface instead, at the
-same depths and with the same smoothing length: the same quadrature of the body's region, with
-a smaller ripple along the surface (the default m = 1 leaves a spurious axial force on the
-straight shank, 9 / 3 / 2 % of the projectile's momentum at 3 / 2 / 1.5 mm, and holds the depth
-about 4 % short of the dense wall's at every spacing; docs/results.md, "The wall's layout").
+same depths, each with 1/m of the area; a wall row's smoothing length follows its area
+(sph.target.Target.set_wall, hh = sqrt(A / pi)), so it is 1/sqrt(m) of the default's and a
+target-wall pair's (the mean of the two) shrinks, by a quarter at m = 4 next to a particle at
+rest. The default m = 1 leaves a spurious axial force on the straight shank (9 / 3 / 2 % of the
+projectile's momentum at 3 / 2 / 1.5 mm), which a denser wall halves or better, and holds the
+depth about 4 % short of the dense wall's at every spacing (docs/results.md, "The wall's
+layout").
 
 Each particle's area in the r-z plane is dx times its spacing along its own layer (the offset
 curves of a convex nose are shorter than the surface: the area shrinks with the layer's depth).
@@ -137,9 +140,9 @@ class BodyWall:
 
     surface: the body's ``fem.Surface`` where it is placed; dx: the spacing [m] (the target's
     finest); density: wall particles per spacing along the surface (1: spaced dx, as the
-    target's lattice; m: spaced dx / m, each with 1/m of the area, the layers' depths and the
-    rows' smoothing length unchanged; ``numerics.wall_density``, docs/results.md). Attributes: ``seg`` (K,) segment index, ``t`` (K,) position on it [-], ``depth``
-    (K,) [m], ``area`` (K,) [m^2], ``dx`` (K,) [m]; ``a``, ``b`` (K,) the segment's nodes.
+    target's lattice; m: spaced dx / m, each with 1/m of the area, at the layers' depths;
+    ``numerics.wall_density``, module docstring). Attributes: ``seg`` (K,) segment index, ``t``
+    (K,) position on it [-], ``depth`` (K,) [m], ``area`` (K,) [m^2], ``dx`` (K,) [m]; ``a``, ``b`` (K,) the segment's nodes.
     spread: the patch weights of a deformable body (module docstring) instead of the point
     weights of the attachment point.
     """
