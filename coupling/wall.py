@@ -142,8 +142,8 @@ class BodyWall:
     finest); density: wall particles per spacing along the surface (1: spaced dx, as the
     target's lattice; m: spaced dx / m, each with 1/m of the area, at the layers' depths;
     ``numerics.wall_density``, module docstring). Attributes: ``seg`` (K,) segment index, ``t``
-    (K,) position on it [-], ``depth`` (K,) [m], ``area`` (K,) [m^2], ``dx`` (K,) [m]; ``a``, ``b`` (K,) the segment's nodes.
-    spread: the patch weights of a deformable body (module docstring) instead of the point
+    (K,) position on it [-], ``depth`` (K,) [m], ``area`` (K,) [m^2], ``dx`` (K,) [m]; ``a``,
+    ``b`` (K,) the segment's nodes. spread: the patch weights of a deformable body (module docstring) instead of the point
     weights of the attachment point.
     """
 

@@ -18,8 +18,8 @@ Question
 
 Command
     ``.venv/bin/python examples/contact_split.py [--velocity 670] [--dx 0.003]
-    [--nose-parts 4] [--set key=value ...]`` (one run in this process, no files; about 2.5 min at 3 mm and 4 min
-    at 2 mm on one loaded core; ``--smoke``: 3 mm, 30 us).
+    [--nose-parts 4] [--set key=value ...]`` (one run in this process, no files; 42 s at 3 mm
+    and 94 s at 2 mm on one core at load 2, 24 Dec 2026; ``--smoke``: 3 mm, 30 us).
 
 Output
     Three Markdown tables on stdout (penalty, wall: impulse [N s] per zone and depth bin; both:
