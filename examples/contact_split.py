@@ -112,14 +112,13 @@ def markdown(res: dict[str, Any], depth_bin: float) -> str:
         rows = [[names[z]] + [f"{v:.3f}" for v in res[key][z]] for z in range(len(names))]
         parts.append(f"{key} [N s], by zone (rows) and nose depth (columns)\n\n"
                      + markdown_table([("zone", "l"), *heads], rows))
-    if "time" in res:
-        t = res["time"]
-        both = res["penalty"] + res["wall"]
-        force = np.divide(both, t, out=np.full_like(both, np.nan), where=t > 0.0) / 1e3
-        rows = [[names[z]] + [f"{v:.2f}" for v in force[z]] for z in range(len(names))]
-        rows.append(["all"] + [f"{v:.2f}" for v in np.nansum(force, axis=0)])
-        parts.append("mean axial force [kN] of both (impulse / time in the depth bin), by zone "
-                     "and nose depth\n\n" + markdown_table([("zone", "l"), *heads], rows))
+    t = res["time"]
+    both = res["penalty"] + res["wall"]
+    force = np.divide(both, t, out=np.full_like(both, np.nan), where=t > 0.0) / 1e3
+    rows = [[names[z]] + [f"{v:.2f}" for v in force[z]] for z in range(len(names))]
+    rows.append(["all"] + [f"{v:.2f}" for v in np.nansum(force, axis=0)])
+    parts.append("mean axial force [kN] of both (impulse / time in the depth bin), by zone "
+                 "and nose depth\n\n" + markdown_table([("zone", "l"), *heads], rows))
     pen, wall = float(res["penalty"].sum()), float(res["wall"].sum())
     s = res["summary"]
     parts.append(f"total: penalty {pen:.2f} N s, wall particles {wall:.2f} N s "
