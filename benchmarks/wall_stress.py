@@ -104,8 +104,7 @@ def main(argv=None) -> int:
         out[f"{key}_particle_steps_per_s"] = n / (1e-3 * med)
         print(f"{mode:>12s}: {med:6.2f} ms/step (blocks {min(ms):.2f}-{max(ms):.2f}), "
               f"{n / (1e-3 * med):.3g} particle-steps/s, {len(sims[mode].wall)} wall particles")
-    out["ratio"] = (out[f"{b.replace(' ', '_')}_ms_per_step"]
-                    / out[f"{a.replace(' ', '_')}_ms_per_step"])
+    out["ratio"] = float(np.median(times[b]) / np.median(times[a]))
     print(f"{b} / {a}: {out['ratio']:.3f} ({n} particles, {args.threads} thread(s)); "
           f"{before} before, {_load()} after")
     print(json.dumps(out))

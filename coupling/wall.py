@@ -143,8 +143,8 @@ class BodyWall:
     target's lattice; m: spaced dx / m, each with 1/m of the area, at the layers' depths;
     ``numerics.wall_density``, module docstring). Attributes: ``seg`` (K,) segment index, ``t``
     (K,) position on it [-], ``depth`` (K,) [m], ``area`` (K,) [m^2], ``dx`` (K,) [m]; ``a``,
-    ``b`` (K,) the segment's nodes. spread: the patch weights of a deformable body (module docstring) instead of the point
-    weights of the attachment point.
+    ``b`` (K,) the segment's nodes. spread: the patch weights of a deformable body (module
+    docstring) instead of the point weights of the attachment point.
     """
 
     def __init__(self, surface, dx: float, layers=LAYERS, spread: bool = False,

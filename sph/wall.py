@@ -102,8 +102,8 @@ def wall_pair(dxr, dz, h, uf, vf, uw, vw, nr, nz, p0, p1, p2, p3, ext, bnn, wsum
     bracket 2 om S_f (rr, rz, zr, zz) [Pa m] (the image's is its reflection, module docstring);
     ext: the normal part carries om (S_f,nn + S_w,nn) instead, bnn = 2 om S_w,nn [Pa m] the
     extrapolated wall stress (module docstring); wsum = w_f + w_w [m]; a_eta = A_w / eta_f
-    [m^3/kg] (the wall's side passes A_f / eta_w and takes minus the acceleration); rho_f, c_f the target particle's density and sound speed;
-    c_l, c_q, eps eqs. (8)-(9).
+    [m^3/kg] (the wall's side passes A_f / eta_w and takes minus the acceleration); rho_f, c_f
+    the target particle's density and sound speed; c_l, c_q, eps eqs. (8)-(9).
     Returns (a_r, a_z [m/s^2], de [W/kg], |mu| [m/s]).
     """
     inside, gr, gz = grad_pair(dxr, dz, h, a_eta)
@@ -141,8 +141,8 @@ def wall_grad_pair(dxr, dz, h, uf, vf, uw, vw, nr, nz, aj, hn):
     dxr, dz: x_f - x_w [m]; h: pair smoothing length [m]; (uf, vf) target velocity, (uw, vw)
     the wall's velocity [m/s]; (nr, nz) the wall's unit outward normal; aj the pair's weight
     A_w om / w_f [m^2]; hn the share of the normal jump (1; 1/2 with the extrapolated normal
-    stress, whose other half goes to the particles around the wall particle). Returns (du/dr, du/dz, dv/dr, dv/dz [1/s], M_rr, M_rz, M_zr, M_zz [-]),
-    M_ab = aj (x_w - x_f)_a (grad_f W)_b (the wall completes the support of the correction).
+    stress, whose other half goes to the particles around the wall particle). Returns (du/dr,
+    du/dz, dv/dr, dv/dz [1/s], M_rr, M_rz, M_zr, M_zz [-]), M_ab = aj (x_w - x_f)_a (grad_f W)_b (the wall completes the support of the correction).
     """
     inside, gr, gz = grad_pair(dxr, dz, h, aj)
     if not inside:
