@@ -11,14 +11,25 @@ Question
     thickness 0.5 m and fine core 0.3 m deep (``target.radius``, ``target.thickness``,
     ``target.core_depth``), end time 2 ms, at 2 and 3 mm, and compares.
 
+    ``--far-field``: what the far field does to the 670 m/s shot on the current numerics
+    (:data:`FAR`): the automatic target (radius P = 0.346 m, graded in 4 levels) against
+    twice and four times the radius, a confined outer face, the uniform lattice, a uniform
+    lattice to P inside a graded ring to 2 P, and 2 or 3 lattice levels, at 2 mm (and the
+    radius at 4 / 3 / 1.5 / 1 mm). It separates the free lateral face's reflected wave (the
+    radius) from the grading's own error (the lattice inside a radius that no longer matters).
+
 Command
     ``.venv/bin/python examples/target_size.py [--workers 2] [--wide2] [--wide15]``
+    ``.venv/bin/python examples/target_size.py --far-field [--far-dx 0.002 0.003 ...]``
     (``--smoke``: 4 mm, 50 us, in a temporary directory).
 
 Cost measured: see docs/results.md.
 
 Output files
-    the table (Markdown) on stdout.
+    the table (Markdown) on stdout; with ``--far-field`` also ``docs/figures/far_field_670.png``
+    (``--figures DIR``): the depth against the spacing per far-field variant, and the
+    projectile's velocity in the radius-P targets minus that in the radius-2P ones against time
+    at 2 mm, with the lateral echo's arrival time 2 P / c_p marked.
 """
 
 from __future__ import annotations
@@ -29,10 +40,13 @@ import time
 from pathlib import Path
 from typing import Any, Sequence
 
+import numpy as np
+
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from examples.common import RUNS, SMOKE, machine_note, markdown_table, study_parser
+from examples.common import (RUNS, SMOKE, history, machine_note, markdown_table, save_figure,
+                             study_parser)
 from examples.paper_sweep import depth_table
 
 #: velocity [m/s] -> (the big target's overrides, its sweep directory name, spacings [m])
@@ -68,6 +82,131 @@ WIDE2 = {
 WIDE15 = {670.0: ({"target.radius": 0.35}, "size_wide15", (0.0015,)),
           722.0: ({"target.radius": 0.39}, "size_wide15", (0.0015,))}
 THICK = {670.0: ({"target.thickness": 1.0}, "size_thick670", (0.003,))}
+
+#: ``--far-field`` (670 m/s): variant -> (what it is, scene overrides, spacings [m]). The auto
+#: target there is 0.346 x 0.596 m with a fine core of radius 2 d = 25.8 mm, 4 levels
+#: (``coupling.sizing``); "P" below is that radius (Forrestal's depth).
+FAR: dict[str, tuple[str, dict[str, Any], tuple[float, ...]]] = {
+    "far_auto": ("auto: radius P, 4 levels", {}, (0.004, 0.003, 0.002, 0.0015, 0.001)),
+    "far_r2": ("radius 2 P, 4 levels", {"target.radius": 0.7},
+               (0.004, 0.003, 0.002, 0.0015, 0.001)),
+    "far_r4": ("radius 4 P, 4 levels", {"target.radius": 1.4}, (0.002,)),
+    "far_confined": ("radius P, confined outer face", {"target.outer": "confined"}, (0.002,)),
+    "far_uniform": ("radius P, uniform", {"target.grading": 1},
+                    (0.004, 0.003, 0.002, 0.0015)),
+    "far_uniform_r2": ("uniform to P, 2 levels to 2 P",
+                       {"target.radius": 0.7, "target.core_radius": 0.346},
+                       (0.003, 0.002, 0.0015)),
+    "far_g2": ("radius P, 2 levels", {"target.grading": 2}, (0.003, 0.002)),
+    "far_g3": ("radius P, 3 levels", {"target.grading": 3}, (0.003, 0.002)),
+    "far_r2_g2": ("radius 2 P, 2 levels", {"target.radius": 0.7, "target.grading": 2},
+                  (0.002, 0.0015)),
+    "far_r2_g3": ("radius 2 P, 3 levels", {"target.radius": 0.7, "target.grading": 3},
+                  (0.002,)),
+}
+
+
+def run_far(names: Sequence[str] = tuple(FAR), dxs: Sequence[float] | None = None,
+            root: Path = RUNS, workers: int = 2, overrides: dict[str, Any] | None = None,
+            dry: bool = False) -> dict[str, Path]:
+    """The 670 m/s shot in each far-field variant of :data:`FAR` at its spacings (only those
+    in ``dxs`` when given), one sweep directory ``root/<variant>`` each; returns them."""
+    from coupling.sweep import sweep
+
+    out = {}
+    for name in names:
+        _, extra, own = FAR[name]
+        todo = [dx for dx in own if dxs is None or any(abs(dx - d) < 1e-12 for d in dxs)]
+        out[name] = Path(root) / name
+        if todo and not dry:
+            sweep("forrestal", [670.0], dxs=todo, models=["rigid"], out_dir=out[name],
+                  workers=workers, overrides={**OVERRIDES, **extra, **(overrides or {})})
+    return out
+
+
+def far_table(dirs: dict[str, Path]) -> list[dict[str, Any]]:
+    """Rows (variant, what, dx, depth, change against the auto target at the same dx,
+    particles, steps, wall) of the finished 670 m/s cases in ``dirs`` (:func:`run_far`)."""
+    rows = []
+    for name, d in dirs.items():
+        if Path(d).is_dir():
+            rows += [{**r, "variant": name, "what": FAR[name][0]} for r in depth_table(d)
+                     if abs(r["velocity"] - 670.0) < 1e-6]
+    auto = {round(r["dx"], 6): r["depth"] for r in rows if r["variant"] == "far_auto"}
+    for r in rows:
+        base = auto.get(round(r["dx"], 6))
+        r["change"] = None if base is None else r["depth"] / base - 1.0
+    return sorted(rows, key=lambda r: (-r["dx"], list(FAR).index(r["variant"])))
+
+
+#: P-wave speed of Song & Cai's concrete at rest, sqrt((K + 4 G / 3) / rho0) [m/s]
+#: (K = 16 GPa, G = 14.86 GPa, rho0 = 2440 kg/m^3: tests/sph/helpers.py)
+C_P = 3831.0
+#: the echo panel's pairs: (label, variant at radius P, variant at radius 2 P)
+ECHO_PAIRS = (("graded, 4 levels", "far_auto", "far_r2"),
+              ("uniform to P", "far_uniform", "far_uniform_r2"),
+              ("graded, confined face at P", "far_confined", "far_r2"))
+FIGURES = Path(__file__).resolve().parent.parent / "docs" / "figures"
+
+
+def far_figure(rows, dirs: dict[str, Path], png: Path, echo_dx: float = 0.002,
+               radius: float = 0.346, max_dx: float = 0.003) -> Path:
+    """Two panels: the depth [mm] against dx [mm] <= ``max_dx`` [m] of every variant with two or
+    more such spacings (radius 2 P dashed; Forrestal's depth dotted), and v(radius P) - v(radius 2 P) [m/s] against time [us] for
+    :data:`ECHO_PAIRS` at ``echo_dx`` [m], with 2 radius / :data:`C_P` marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.8))
+    for name in FAR:                      # 4 mm (penalty contact, +30 %) would squash the rest
+        sel = sorted((r for r in rows if r["variant"] == name and r["dx"] <= max_dx),
+                     key=lambda r: r["dx"])
+        if len(sel) >= 2:
+            wide = float(FAR[name][1].get("target.radius", 0.0)) > radius
+            ax.plot([r["dx"] * 1e3 for r in sel], [r["depth"] * 1e3 for r in sel],
+                    "s--" if wide else "o-", label=FAR[name][0])
+    if rows:
+        ax.axhline(rows[0]["reference"] * 1e3, color="k", ls=":", lw=1, label="Forrestal")
+    ax.set_xlabel("finest spacing dx [mm]")
+    ax.set_ylabel("final depth [mm]")
+    ax.set_title(f"670 m/s: depth against spacing (wall particles, dx <= {max_dx * 1e3:g} mm)",
+                 fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    t = np.linspace(0.0, 8e-4, 401)
+    for label, near, far in ECHO_PAIRS:
+        case = f"v0670_dx{echo_dx:g}_rigid"
+        a, b = Path(dirs.get(near, "")) / case, Path(dirs.get(far, "")) / case
+        if (a / "history.csv").is_file() and (b / "history.csv").is_file():
+            ha, hb = history(a), history(b)
+            dv = (np.interp(t, ha["time_s"], ha["velocity_m_s"])
+                  - np.interp(t, hb["time_s"], hb["velocity_m_s"]))
+            bx.plot(t * 1e6, dv, label=label)
+    bx.axvline(2.0 * radius / C_P * 1e6, color="k", ls="--", lw=1,
+               label="2 P / c_p (the lateral echo back on the axis)")
+    bx.axhline(0.0, color="k", lw=0.5)
+    bx.set_xlabel("time [us]")
+    bx.set_ylabel("v(radius P) - v(radius 2 P) [m/s]")
+    bx.set_title(f"the projectile's velocity, radius P against 2 P, {echo_dx * 1e3:g} mm",
+                 fontsize=10)
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=8)
+    fig.tight_layout()
+    return save_figure(fig, png)
+
+
+def far_markdown(rows) -> str:
+    """The far-field table as Markdown (mm, %, s)."""
+    columns = [("dx [mm]", "r"), ("target", "l"), ("particles", "r"), ("depth [mm]", "r"),
+               ("against auto", "r"), ("error vs Forrestal", "r"), ("steps", "r"),
+               ("wall [s]", "r")]
+    return markdown_table(columns, ([f"{r['dx'] * 1e3:g}", r["what"], f"{r['particles']}",
+                                     f"{r['depth'] * 1e3:.1f}",
+                                     "" if r["change"] is None else f"{100 * r['change']:+.1f} %",
+                                     f"{100 * r['error']:+.1f} %", f"{r['steps']}",
+                                     f"{r['wall']:.0f}"] for r in rows))
 
 
 def run(velocity: float = 371.0, dxs: Sequence[float] | None = None, root: Path = RUNS,
@@ -128,12 +267,26 @@ def main(argv: list[str] | None = None) -> int:
                         help="also the five shots at 2 mm with twice the auto radius (WIDE2)")
     parser.add_argument("--wide15", action="store_true",
                         help="also 670 and 722 m/s at 1.5 mm in those wide targets (WIDE15)")
+    parser.add_argument("--far-field", action="store_true",
+                        help="only the far-field study of the 670 m/s shot (FAR)")
+    parser.add_argument("--far-dx", type=float, nargs="*", default=None,
+                        help="the far-field study at these spacings only [m]")
+    parser.add_argument("--figures", type=Path, default=FIGURES)
     args = parser.parse_args(argv)
     t0, note0 = time.perf_counter(), machine_note()
     if args.smoke:
         root = Path(tempfile.mkdtemp(prefix="size_smoke_"))
         big = run(371.0, (0.004,), root=root, workers=1, overrides=SMOKE)
         print(markdown(table([], big, 371.0)))
+        far = run_far(("far_auto", "far_r2"), (0.004,), root=root, workers=1, overrides=SMOKE)
+        rows = far_table(far)
+        print(far_markdown(rows))
+        print(far_figure(rows, far, root / "far_field_670.png", echo_dx=0.004, max_dx=0.004))
+    elif args.far_field:
+        far = run_far(dxs=args.far_dx, workers=args.workers, dry=args.plot_only)
+        rows = far_table(far)
+        print(far_markdown(rows))
+        print(far_figure(rows, far, args.figures / "far_field_670.png"))
     else:
         for v in args.velocities:
             big = run(v, workers=args.workers, dry=args.plot_only)

@@ -85,6 +85,23 @@ def test_convergence_change_against_finest(tmp_path, scene670):
     assert rows[3]["change"] == pytest.approx(0.30 / 0.33 - 1.0)
 
 
+def test_target_size_far_field_change_against_auto(tmp_path, scene670):
+    """far_table: each variant against the auto target at the same spacing; no auto run at a
+    spacing: no change; a missing variant directory is left out; coarse to fine."""
+    for name, dx, depth in (("far_auto", 0.002, 0.31), ("far_auto", 0.003, 0.29),
+                            ("far_r2", 0.002, 0.3069), ("far_uniform", 0.0015, 0.32)):
+        _fake_case(tmp_path / name, f"d{dx}", scene670.with_dx(dx), impact_velocity_m_s=670.0,
+                   penetration_depth_m=depth, dx_m=dx)
+    dirs = {n: tmp_path / n for n in ("far_auto", "far_r2", "far_uniform", "far_g2")}
+    rows = target_size.far_table(dirs)
+    assert [(r["variant"], r["dx"]) for r in rows] == [
+        ("far_auto", 0.003), ("far_auto", 0.002), ("far_r2", 0.002), ("far_uniform", 0.0015)]
+    assert rows[2]["change"] == pytest.approx(0.3069 / 0.31 - 1.0, rel=1e-12)
+    assert rows[1]["change"] == 0.0 and rows[3]["change"] is None
+    md = target_size.far_markdown(rows)
+    assert "| 2 | radius 2 P, 4 levels |" in md and "-1.0 %" in md
+
+
 def test_pareto_front_by_hand():
     rows = [{"wall": 10, "error": -0.3}, {"wall": 30, "error": -0.15}, {"wall": 20, "error": 0.4},
             {"wall": 100, "error": -0.07}, {"wall": 200, "error": -0.08}]
