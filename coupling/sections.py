@@ -165,7 +165,11 @@ class TargetSpec:
     :class:`MaterialSpec`);
     radius, thickness, core_radius, core_depth [m] or ``"auto"``; dx finest spacing [m];
     grading ``"auto"`` or the number of spacing levels 1..4 of ``sph.lattice.graded`` (level k has
-    spacing dx 2^k; 1 = ``"none"`` = uniform);
+    spacing dx 2^k; 1 = ``"none"`` = uniform); grading_band [-] the width of each intermediate
+    level in its own cells (``band`` of ``sph.lattice.graded``; 8, the default, is the lattice
+    of every published run; 32 was neutral within 0.3 % in a target of radius 2 P at 670 m/s and
+    2 mm, where 8 takes 1.3 % off, at 1.8x the particles: docs/results.md, "The target's far
+    field");
     outer ``"free"|"confined"``; rear ``"free"|"fixed"``.
     """
 
@@ -175,6 +179,7 @@ class TargetSpec:
     thickness: float | str = _key(AUTO, dim="length", lo=0.0, hi=100.0, lo_open=True, auto=True)
     dx: float = _key(DEFAULT_DX, dim="length", lo=1e-5, hi=1.0)
     grading: int | str = _key(AUTO, kind="grading", lo=1, hi=4)
+    grading_band: int = _key(8, kind="int", lo=1, hi=256)
     core_radius: float | str = _key(AUTO, dim="length", lo=0.0, hi=100.0, lo_open=True, auto=True)
     core_depth: float | str = _key(AUTO, dim="length", lo=0.0, hi=100.0, lo_open=True, auto=True)
     outer: str = _key("free", kind="choice", choices=("free", "confined"))

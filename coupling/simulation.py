@@ -201,7 +201,7 @@ class Simulation:
             lat = lattice.uniform(t.radius, t.thickness, t.dx)
         else:
             lat = lattice.graded(t.radius, t.thickness, t.dx, t.core_radius, t.core_depth,
-                                 levels=int(t.grading))
+                                 levels=int(t.grading), band=int(t.grading_band))
         parts = Particles.from_lattice(lat, material, "axisymmetric")
         n = scene.numerics
         numerics = SPHNumerics(cfl=n.cfl, c_l=n.c_l, c_q=n.c_q, eps=n.eps,

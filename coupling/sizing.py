@@ -11,9 +11,16 @@ The rules (``P`` = Forrestal's depth at the striking velocity,
   gave 0.298 m against 0.282 m at 0.35 m and 0.281 m at 0.7 m. The waves reflected as tension at a
   free boundary that close damage the target around the tunnel. The last term keeps room for a
   band of 8 of the coarsest particles outside the core; the outer region is coarse (graded), so
-  the wide target is cheap.
+  the wide target is cheap. On the numerics of 24 Dec 2026 the free face at radius P still
+  sends back a tension that adds +1.4 / +1.2 / +0.7 % to the 670 m/s depth at 3 / 2 / 1.5 mm
+  against radius 2 P (4 P: as 2 P), about as much as the graded lattice's own error takes off
+  (-3.0 / -1.3 % at 3 / 2 mm against a lattice fine to P): docs/results.md, "The target's far
+  field"; not changed yet, because changing it alone would expose that error.
 - ``core_radius = 2 d`` and ``core_depth = min(1.3 P + l_n, thickness)``: the finest particles
   cover the tunnel (radius d/2) with 1.5 d to spare and the whole path with a 30 % margin.
+  Not neutral on the numerics of 24 Dec 2026 (docs/results.md, "The target's far field"): in a
+  target of radius 2 P at 670 m/s and 2 mm, 4 levels give -1.3 % and 3 levels -2.0 % against a
+  lattice fine to P, 2 levels (coarsest 2 dx) -0.2 %, at 4.4x the particles of 4 levels.
 - ``grading = 1 + clip(floor(log2(radius / core_radius)), 0, 3)`` levels (``sph.lattice.graded``:
   level k has spacing dx 2^k, 1 level = uniform): one doubling per factor 2 in radius outside the
   core, reduced until the coarsest spacing ``dx 2^(levels-1)`` is <= min(radius, thickness) / 2
@@ -64,6 +71,8 @@ import logging
 import math
 from dataclasses import fields, replace
 
+from sph import lattice
+
 from . import sections
 from .errors import SceneError
 from .scene_toml import validate_scene
@@ -98,15 +107,14 @@ def production_dx(diameter: float) -> float:
 
 
 def check_particle_count(t: TargetSpec) -> None:
-    """Refuse a resolved target whose lattice would hold more than :data:`MAX_PARTICLES`: the
-    core at dx, the rest at the coarsest spacing dx 2^(levels-1) (an estimate within ~2x)."""
+    """Refuse a resolved target whose lattice would hold more than :data:`MAX_PARTICLES`
+    (``sph.lattice.graded_count``: each level's area over its spacing squared)."""
     levels = int(t.grading)
     if levels <= 1:
         n = t.radius * t.thickness / t.dx**2
     else:
-        core = t.core_radius * t.core_depth
-        n = core / t.dx**2 + max(t.radius * t.thickness - core, 0.0) \
-            / (t.dx * 2 ** (levels - 1)) ** 2
+        n = lattice.graded_count(t.radius, t.thickness, t.dx, t.core_radius, t.core_depth,
+                                 levels, int(t.grading_band))
     if n > MAX_PARTICLES:
         raise SceneError(f"target.dx = {t.dx:g} is out of range: it must give <= "
                          f"{MAX_PARTICLES:.0e} particles, here about {n:.2g} for a "

@@ -100,6 +100,23 @@ def _bounds(total: float, first: float, spacings: list[float], band: int) -> lis
     return out
 
 
+def graded_count(radius: float, thickness: float, dx_fine: float, core_radius: float,
+                 core_depth: float, levels: int = 2, band: int = 8) -> float:
+    """Number of particles of :func:`graded` with these arguments, estimated from its level
+    bounds (each level's L-shaped area over its spacing squared) without building it; the
+    arguments are those of :func:`graded` and are not validated. Exact where every bound is a
+    whole number of cells; otherwise off by the partial cells at the edges (a few per cent)."""
+    s = [dx_fine * 2.0 ** k for k in range(int(levels))]
+    rb = _bounds(radius, min(core_radius, radius), s, int(band))
+    zb = _bounds(thickness, min(core_depth, thickness), s, int(band))
+    n, inner = 0.0, 0.0
+    for k in range(int(levels)):
+        box = rb[k] * zb[k]
+        n += max(box - inner, 0.0) / s[k] ** 2
+        inner = max(inner, box)
+    return n
+
+
 def _finish(x: np.ndarray, area: np.ndarray, rho0, geometry: str):
     order = np.lexsort((x[:, 0], x[:, 1]))  # rows of increasing z, r within a row
     x = np.ascontiguousarray(x[order])

@@ -80,6 +80,8 @@ end_time = "2 ms"
     ("[target]\ngrading = 5\n", "target.grading", ">= 1 and <= 4"),
     ("[target]\ngrading = 0\n", "target.grading", ">= 1 and <= 4"),
     ("[target]\ngrading = \"some\"\n", "target.grading", "not an integer"),
+    ("[target]\ngrading_band = 0\n", "target.grading_band", ">= 1 and <= 256"),
+    ("[target]\ngrading_band = 8.5\n", "target.grading_band", "not an integer"),
     ("[target]\nouter = \"fixed\"\n", "target.outer", "'free', 'confined'"),
     ("[projectile]\nmodel = \"plastic\"\n", "projectile.model", "'rigid', 'elastic'"),
     ("[projectile]\nbore_depth = 0.08\n", "projectile.bore_depth", "nose length"),
@@ -257,6 +259,26 @@ def test_resolved_target_is_a_valid_sph_lattice(forrestal, velocity):
     path = scene.reference_depth() + scene.projectile.nose_length()
     assert lat.x[fine, 1].max() >= path                         # and past the nose's path
     assert lat.dx.max() == pytest.approx(t.dx * 2 ** (t.grading - 1), rel=0.05)   # last level fits
+
+
+def test_grading_band_reaches_the_lattice(forrestal):
+    """target.grading_band is the band of sph.lattice.graded in the run (default 8, the
+    published runs' lattice); a narrower band gives fewer particles."""
+    from coupling.simulation import Simulation
+    from sph import lattice
+
+    small = {"target.radius": 0.06, "target.thickness": 0.05, "target.dx": 0.003,
+             "target.core_radius": 0.01, "target.core_depth": 0.02, "target.grading": 3}
+    counts = {}
+    for band in (8, 2):
+        scene = forrestal.with_values({**small, "target.grading_band": band})
+        t = scene.resolved().target
+        lat = lattice.graded(t.radius, t.thickness, t.dx, t.core_radius, t.core_depth,
+                             levels=t.grading, band=band)
+        counts[band] = Simulation(scene).target.state.x.shape[0]
+        assert counts[band] == len(lat.x)
+    assert counts[8] > counts[2]
+    assert forrestal.target.grading_band == 8
 
 
 def test_resolved_is_idempotent_and_warns_for_coarse_dx(forrestal, caplog):

@@ -77,6 +77,18 @@ def test_graded_counts_and_tiling(args, expected):
     lat = lattice.graded(dx_fine=1e-3, **args)
     assert len(lat.x) == expected
     check_tiling(lat, args["radius"], args["thickness"])
+    # the estimate from the level bounds is exact here (every bound a whole number of cells)
+    assert lattice.graded_count(dx_fine=1e-3, **args) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("band", [1, 8, 32, 200])
+def test_graded_count_follows_the_band_on_uneven_bounds(band):
+    """Bounds that are not whole cells (37 x 53 mm, core 9.3 x 21.7 mm, 4 levels): the
+    estimate is the lattice's count to within the partial edge cells (a few per cent)."""
+    args = dict(radius=0.037, thickness=0.053, dx_fine=1e-3, core_radius=0.0093,
+                core_depth=0.0217, levels=4, band=band)
+    n = len(lattice.graded(**args).x)
+    assert lattice.graded_count(**args) == pytest.approx(n, rel=0.05)
 
 
 def test_graded_unfit_sizes_four_levels():
