@@ -14,8 +14,9 @@ Question
     ``--far-field``: what the far field does to the 670 m/s shot on the current numerics
     (:data:`FAR`): the automatic target (radius P = 0.346 m, graded in 4 levels) against
     twice and four times the radius, a confined outer face, the uniform lattice, a uniform
-    lattice to P inside a graded ring to 2 P, and 2 or 3 lattice levels, at 2 mm (and the
-    radius at 4 / 3 / 1.5 / 1 mm). It separates the free lateral face's reflected wave (the
+    lattice to P inside a graded ring to 2 P, 2 or 3 lattice levels, levels 32 cells wide
+    (``target.grading_band``) and a fine core of 12 d, at 2 mm (and some at 4 / 3 / 1.5 /
+    1 mm). It separates the free lateral face's reflected wave (the
     radius) from the grading's own error (the lattice inside a radius that no longer matters).
 
 Command
@@ -100,9 +101,14 @@ FAR: dict[str, tuple[str, dict[str, Any], tuple[float, ...]]] = {
     "far_g2": ("radius P, 2 levels", {"target.grading": 2}, (0.003, 0.002)),
     "far_g3": ("radius P, 3 levels", {"target.grading": 3}, (0.003, 0.002)),
     "far_r2_g2": ("radius 2 P, 2 levels", {"target.radius": 0.7, "target.grading": 2},
-                  (0.002, 0.0015)),
+                  (0.002,)),
     "far_r2_g3": ("radius 2 P, 3 levels", {"target.radius": 0.7, "target.grading": 3},
                   (0.002,)),
+    "far_r2_band32": ("radius 2 P, 4 levels of 32 cells",
+                      {"target.radius": 0.7, "target.grading_band": 32},
+                      (0.003, 0.002, 0.0015)),
+    "far_r2_core12d": ("radius 2 P, core 12 d", {"target.radius": 0.7,
+                                                 "target.core_radius": 0.155}, (0.003,)),
 }
 
 
@@ -197,6 +203,43 @@ def far_figure(rows, dirs: dict[str, Path], png: Path, echo_dx: float = 0.002,
     return save_figure(fig, png)
 
 
+#: radial bins of :func:`damage_profile` [m] (the tunnel, 0-10 mm, to the free face)
+DAMAGE_BINS = (0.0, 0.01, 0.02, 0.03, 0.05, 0.08, 0.12, 0.18, 0.25, 0.35)
+
+
+def damage_profile(case_dir: Path, z_range: tuple[float, float] = (0.08, 0.25),
+                   bins: Sequence[float] = DAMAGE_BINS) -> np.ndarray:
+    """Mass-weighted mean HJC damage D [-] of the target particles ``z_range`` [m] below the
+    struck face, in each radial bin of ``bins`` [m], from the case's final ``checkpoint.npz``
+    ((len(bins) - 1,); NaN for an empty bin)."""
+    from coupling.output import read_checkpoint
+
+    state, _ = read_checkpoint(Path(case_dir) / "checkpoint.npz")
+    t = state["target"]
+    r, z, m, dmg = t["p_x"][:, 0], t["p_x"][:, 1], t["p_m"], t["p_damage"]
+    inside = (z >= z_range[0]) & (z < z_range[1])
+    out = np.full(len(bins) - 1, np.nan)
+    for k, (a, b) in enumerate(zip(bins[:-1], bins[1:])):
+        sel = inside & (r >= a) & (r < b)
+        if sel.any():
+            out[k] = float(np.sum(m[sel] * dmg[sel]) / np.sum(m[sel]))
+    return out
+
+
+def damage_markdown(dirs: dict[str, Path], dxs: Sequence[float] = (0.003, 0.002)) -> str:
+    """:func:`damage_profile` of every finished variant at ``dxs`` [m] as a Markdown table."""
+    edges = [f"{1e3 * a:g}-{1e3 * b:g}" for a, b in zip(DAMAGE_BINS[:-1], DAMAGE_BINS[1:])]
+    rows = []
+    for dx in dxs:
+        for name, d in dirs.items():
+            case = Path(d) / f"v0670_dx{dx:g}_rigid"
+            if (case / "checkpoint.npz").is_file() and (case / "summary.json").is_file():
+                rows.append([f"{dx * 1e3:g}", FAR[name][0]]
+                            + [f"{v:.2f}" for v in damage_profile(case)])
+    columns = [("dx [mm]", "r"), ("target", "l")] + [(f"D, r {e} mm", "r") for e in edges]
+    return markdown_table(columns, rows)
+
+
 def far_markdown(rows) -> str:
     """The far-field table as Markdown (mm, %, s)."""
     columns = [("dx [mm]", "r"), ("target", "l"), ("particles", "r"), ("depth [mm]", "r"),
@@ -281,11 +324,14 @@ def main(argv: list[str] | None = None) -> int:
         far = run_far(("far_auto", "far_r2"), (0.004,), root=root, workers=1, overrides=SMOKE)
         rows = far_table(far)
         print(far_markdown(rows))
+        print(damage_markdown(far, (0.004,)))
         print(far_figure(rows, far, root / "far_field_670.png", echo_dx=0.004, max_dx=0.004))
     elif args.far_field:
         far = run_far(dxs=args.far_dx, workers=args.workers, dry=args.plot_only)
         rows = far_table(far)
         print(far_markdown(rows))
+        print("Mass-mean damage 80-250 mm below the struck face, by distance from the axis:")
+        print(damage_markdown(far))
         print(far_figure(rows, far, args.figures / "far_field_670.png"))
     else:
         for v in args.velocities:

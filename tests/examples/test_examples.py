@@ -102,6 +102,20 @@ def test_target_size_far_field_change_against_auto(tmp_path, scene670):
     assert "| 2 | radius 2 P, 4 levels |" in md and "-1.0 %" in md
 
 
+def test_target_size_damage_profile_is_mass_weighted_by_bin(tmp_path):
+    """damage_profile: the mass-weighted mean D of the particles in the depth window, per
+    radial bin; particles outside the window do not count; an empty bin is NaN."""
+    x = np.array([[0.005, 0.1], [0.006, 0.2], [0.04, 0.1], [0.04, 0.01], [0.005, 0.3]])
+    m = np.array([1.0, 3.0, 2.0, 5.0, 7.0])
+    d = np.array([1.0, 0.2, 0.5, 0.0, 0.0])
+    np.savez(tmp_path / "checkpoint.npz", **{"target/p_x": x, "target/p_m": m,
+                                            "target/p_damage": d, "__checkpoint_time__": 1e-3})
+    prof = target_size.damage_profile(tmp_path, (0.08, 0.25), (0.0, 0.01, 0.03, 0.05))
+    assert prof[0] == pytest.approx((1.0 * 1.0 + 3.0 * 0.2) / 4.0, rel=1e-12)
+    assert np.isnan(prof[1])
+    assert prof[2] == pytest.approx(0.5, rel=1e-12)     # the particle at z = 10 mm is left out
+
+
 def test_pareto_front_by_hand():
     rows = [{"wall": 10, "error": -0.3}, {"wall": 30, "error": -0.15}, {"wall": 20, "error": 0.4},
             {"wall": 100, "error": -0.07}, {"wall": 200, "error": -0.08}]
