@@ -12,10 +12,11 @@ The rules (``P`` = Forrestal's depth at the striking velocity,
   free boundary that close damage the target around the tunnel. The last term keeps room for a
   band of 8 of the coarsest particles outside the core; the outer region is coarse (graded), so
   the wide target is cheap. On the numerics of 24 Dec 2026 the free face at radius P still
-  sends back a tension that adds +1.4 / +1.2 / +0.7 % to the 670 m/s depth at 3 / 2 / 1.5 mm
-  against radius 2 P (4 P: as 2 P), about as much as the graded lattice's own error takes off
-  (-3.0 / -1.3 % at 3 / 2 mm against a lattice fine to P): docs/results.md, "The target's far
-  field"; not changed yet, because changing it alone would expose that error.
+  sends back a tension that adds +1.4 / +1.3 / +0.7 / +0.6 % to the 670 m/s depth at 3 / 2 /
+  1.5 / 1 mm against radius 2 P (4 P: as 2 P; +2.3 % at 371 m/s, 2 mm), about as much as the
+  graded lattice's own error takes off (-3.0 / -1.3 / -1.5 % at 3 / 2 / 1.5 mm against a
+  lattice fine to P): docs/results.md, "The target's far field"; not changed yet, because
+  changing it alone would expose that error.
 - ``core_radius = 2 d`` and ``core_depth = min(1.3 P + l_n, thickness)``: the finest particles
   cover the tunnel (radius d/2) with 1.5 d to spare and the whole path with a 30 % margin.
   Not neutral on the numerics of 24 Dec 2026 (docs/results.md, "The target's far field"): in a
