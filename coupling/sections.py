@@ -167,9 +167,9 @@ class TargetSpec:
     grading ``"auto"`` or the number of spacing levels 1..4 of ``sph.lattice.graded`` (level k has
     spacing dx 2^k; 1 = ``"none"`` = uniform); grading_band [-] the width of each intermediate
     level in its own cells (``band`` of ``sph.lattice.graded``; 8, the default, is the lattice
-    of every published run; 32 was neutral within 0.3 % in a target of radius 2 P at 670 m/s and
-    2 mm, where 8 takes 1.3 % off, at 1.8x the particles: docs/results.md, "The target's far
-    field");
+    of every published run; in a target of radius 2 P at 670 m/s, against a lattice fine to P,
+    32 gives +0.3 / +0.9 / -2.5 % at 2 / 1.5 / 3 mm where 8 gives -1.3 / -1.5 / -3.0 %, at
+    1.8x the particles at 2 mm: docs/results.md, "The target's far field");
     outer ``"free"|"confined"``; rear ``"free"|"fixed"``.
     """
 

@@ -16,15 +16,17 @@ Question
     twice and four times the radius, a confined outer face, the uniform lattice, a uniform
     lattice to P inside a graded ring to 2 P, 2 or 3 lattice levels, levels 32 cells wide
     (``target.grading_band``) and a fine core of 12 d, at 2 mm (and some at 4 / 3 / 1.5 /
-    1 mm). It separates the free lateral face's reflected wave (the
-    radius) from the grading's own error (the lattice inside a radius that no longer matters).
+    1 mm). It separates the free lateral face's reflected wave (the radius) from the grading's
+    own error (the lattice inside a radius that no longer matters).
 
 Command
     ``.venv/bin/python examples/target_size.py [--workers 2] [--wide2] [--wide15]``
     ``.venv/bin/python examples/target_size.py --far-field [--far-dx 0.002 0.003 ...]``
     (``--smoke``: 4 mm, 50 us, in a temporary directory).
 
-Cost measured: see docs/results.md.
+Cost measured: see docs/results.md. ``--far-field``: 30 cases, 3.6 h of one core in all on
+these machines (two to four runs side by side; the 1.5 mm uniform and fine-to-P cases 35 and
+44 min), ``--far-dx 0.003 0.002`` 1.2 h.
 
 Output files
     the table (Markdown) on stdout; with ``--far-field`` also ``docs/figures/far_field_670.png``
