@@ -157,6 +157,15 @@ ECHO_PAIRS = (("graded, 4 levels", "far_auto", "far_r2"),
 FIGURES = Path(__file__).resolve().parent.parent / "docs" / "figures"
 
 
+def _dress(ax, xlabel: str, ylabel: str, title: str) -> None:
+    """Axis labels, a small title, a light grid and a small legend on one panel."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+
+
 def far_figure(rows, dirs: dict[str, Path], png: Path, echo_dx: float = 0.002,
                radius: float = 0.346, max_dx: float = 0.003) -> Path:
     """Two panels: the depth [mm] against dx [mm] <= ``max_dx`` [m] of every variant with two or
@@ -177,12 +186,8 @@ def far_figure(rows, dirs: dict[str, Path], png: Path, echo_dx: float = 0.002,
                     "s--" if wide else "o-", label=FAR[name][0])
     if rows:
         ax.axhline(rows[0]["reference"] * 1e3, color="k", ls=":", lw=1, label="Forrestal")
-    ax.set_xlabel("finest spacing dx [mm]")
-    ax.set_ylabel("final depth [mm]")
-    ax.set_title(f"670 m/s: depth against spacing (wall particles, dx <= {max_dx * 1e3:g} mm)",
-                 fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    _dress(ax, "finest spacing dx [mm]", "final depth [mm]",
+           f"670 m/s: depth against spacing (wall particles, dx <= {max_dx * 1e3:g} mm)")
     t = np.linspace(0.0, 8e-4, 401)
     for label, near, far in ECHO_PAIRS:
         case = f"v0670_dx{echo_dx:g}_rigid"
@@ -195,12 +200,8 @@ def far_figure(rows, dirs: dict[str, Path], png: Path, echo_dx: float = 0.002,
     bx.axvline(2.0 * radius / C_P * 1e6, color="k", ls="--", lw=1,
                label="2 P / c_p (the lateral echo back on the axis)")
     bx.axhline(0.0, color="k", lw=0.5)
-    bx.set_xlabel("time [us]")
-    bx.set_ylabel("v(radius P) - v(radius 2 P) [m/s]")
-    bx.set_title(f"the projectile's velocity, radius P against 2 P, {echo_dx * 1e3:g} mm",
-                 fontsize=10)
-    bx.grid(alpha=0.3)
-    bx.legend(fontsize=8)
+    _dress(bx, "time [us]", "v(radius P) - v(radius 2 P) [m/s]",
+           f"the projectile's velocity, radius P against 2 P, {echo_dx * 1e3:g} mm")
     fig.tight_layout()
     return save_figure(fig, png)
 
