@@ -169,8 +169,9 @@ def _dress(ax, xlabel: str, ylabel: str, title: str) -> None:
 def far_figure(rows, dirs: dict[str, Path], png: Path, echo_dx: float = 0.002,
                radius: float = 0.346, max_dx: float = 0.003) -> Path:
     """Two panels: the depth [mm] against dx [mm] <= ``max_dx`` [m] of every variant with two or
-    more such spacings (radius 2 P dashed; Forrestal's depth dotted), and v(radius P) - v(radius 2 P) [m/s] against time [us] for
-    :data:`ECHO_PAIRS` at ``echo_dx`` [m], with 2 radius / :data:`C_P` marked."""
+    more such spacings (radius 2 P dashed; Forrestal's depth dotted), and v(radius P) -
+    v(radius 2 P) [m/s] against time [us] for :data:`ECHO_PAIRS` at ``echo_dx`` [m], with
+    2 radius / :data:`C_P` marked."""
     import matplotlib
 
     matplotlib.use("Agg")

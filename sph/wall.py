@@ -142,7 +142,8 @@ def wall_grad_pair(dxr, dz, h, uf, vf, uw, vw, nr, nz, aj, hn):
     the wall's velocity [m/s]; (nr, nz) the wall's unit outward normal; aj the pair's weight
     A_w om / w_f [m^2]; hn the share of the normal jump (1; 1/2 with the extrapolated normal
     stress, whose other half goes to the particles around the wall particle). Returns (du/dr,
-    du/dz, dv/dr, dv/dz [1/s], M_rr, M_rz, M_zr, M_zz [-]), M_ab = aj (x_w - x_f)_a (grad_f W)_b (the wall completes the support of the correction).
+    du/dz, dv/dr, dv/dz [1/s], M_rr, M_rz, M_zr, M_zz [-]), M_ab = aj (x_w - x_f)_a
+    (grad_f W)_b (the wall completes the support of the correction).
     """
     inside, gr, gz = grad_pair(dxr, dz, h, aj)
     if not inside:
