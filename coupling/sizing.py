@@ -5,23 +5,22 @@ The rules (``P`` = Forrestal's depth at the striking velocity,
 
 - ``thickness = max(1.6 P + 2 l_n, 0.1 m)``: 60 % depth margin plus two nose lengths, so that the
   default run neither perforates nor feels the rear face through the spall/plug zone.
-- ``radius = max(15 d, P, core_radius + 8 dx_coarse)``: measured (docs/results.md), a free
-  lateral boundary closer than that weakens the target: at 371 m/s and 2 mm a radius of 8 d
-  (0.103 m) gave a depth of 0.180 m against 0.132 m at 0.2 m (15.5 d); at 670 m/s and 3 mm 0.173 m
-  gave 0.298 m against 0.282 m at 0.35 m and 0.281 m at 0.7 m. The waves reflected as tension at a
-  free boundary that close damage the target around the tunnel. The last term keeps room for a
-  band of 8 of the coarsest particles outside the core; the outer region is coarse (graded), so
-  the wide target is cheap. On the numerics of 24 Dec 2026 the free face at radius P still
-  sends back a tension that adds +1.4 / +1.3 / +0.7 / +0.6 % to the 670 m/s depth at 3 / 2 /
-  1.5 / 1 mm against radius 2 P (4 P: as 2 P; +2.3 % at 371 m/s, 2 mm), about as much as the
-  graded lattice's own error takes off (-3.0 / -1.3 / -1.5 % at 3 / 2 / 1.5 mm against a
-  lattice fine to P): docs/results.md, "The target's far field"; not changed yet, because
-  changing it alone would expose that error.
-- ``core_radius = 2 d`` and ``core_depth = min(1.3 P + l_n, thickness)``: the finest particles
-  cover the tunnel (radius d/2) with 1.5 d to spare and the whole path with a 30 % margin.
-  Not neutral on the numerics of 24 Dec 2026 (docs/results.md, "The target's far field"): in a
-  target of radius 2 P at 670 m/s and 2 mm, 4 levels give -1.3 % and 3 levels -2.0 % against a
-  lattice fine to P, 2 levels (coarsest 2 dx) -0.2 %, at 4.4x the particles of 4 levels.
+- ``radius = max(30 d, 2 P, core_radius + 8 dx_coarse)``: far enough that the free lateral
+  face's echo does not set the depth (docs/results.md, "The target's far field" and "The
+  default far field"). A free face at P sends the outgoing wave back as tension, which reaches
+  the axis at 2 P / c_p and adds +1.4 / +1.3 / +0.7 / +0.6 % to the 670 m/s depth at 3 / 2 /
+  1.5 / 1 mm against 2 P (4 P: as 2 P within 0.03 %); at 371 m/s and 2 mm 15 d adds +2.3 %
+  against 30 d, and 60 d moves the depth by +0.8 % (with the 12 d core). Earlier (the
+  earlier numerics) 8 d gave 0.180 m against 0.132 m at 15.5 d at 371 m/s. The last term
+  keeps room for a band of 8 of the coarsest particles outside the core; the outer region is
+  coarse (graded), so the wide target is cheap.
+- ``core_radius = 12 d`` and ``core_depth = min(1.3 P + l_n, thickness)``: the finest particles
+  cover the zone the paper's damage reaches around the tunnel (radius d/2) and the whole path
+  with a 30 % margin. Measured at 2 mm in the wide target against a lattice fine to the
+  radius (R = 30 d at 371 m/s, fine to 15 d; R = 0.7 m at 670 m/s, fine to P): a core of
+  2 / 4 / 6 / 8 / 12 d gives -8.9 / -4.7 / -0.7 / -1.6 / -0.1 % at 371 m/s and 2 / 8 / 12 d
+  -1.3 / +0.13 / -0.10 % at 670 m/s: coarser particles in that zone damage less and hold the
+  projectile back. It costs about 3.8x the particles of the 2 d core of 23 Dec 2026.
 - ``grading = 1 + clip(floor(log2(radius / core_radius)), 0, 3)`` levels (``sph.lattice.graded``:
   level k has spacing dx 2^k, 1 level = uniform): one doubling per factor 2 in radius outside the
   core, reduced until the coarsest spacing ``dx 2^(levels-1)`` is <= min(radius, thickness) / 2
@@ -85,6 +84,15 @@ log = logging.getLogger(__name__)
 #: places wall particles (module docstring) [-].
 WALL_MIN_PARTICLES = 2.0
 
+#: The automatic radius is ``max(RADIUS_DIAMETERS d, RADIUS_DEPTHS P, ...)`` (module docstring)
+#: [-]: far enough that the free lateral face's echo does not reach the depth.
+RADIUS_DIAMETERS = 30.0
+RADIUS_DEPTHS = 2.0
+
+#: The automatic fine core's radius in projectile diameters (module docstring) [-]: the zone
+#: the paper's damage reaches, which the depth needs at the finest spacing.
+CORE_DIAMETERS = 12.0
+
 #: The most SPH particles a scene may ask for (about 400 bytes each with the neighbour list).
 MAX_PARTICLES = 2e7
 
@@ -134,12 +142,12 @@ def resolve(scene):
     t = scene.target
     semi = semi_infinite_thickness(depth, ln)
     thickness = t.thickness if t.thickness != AUTO else max(semi, 0.1)
-    core_radius = t.core_radius if t.core_radius != AUTO else 2.0 * d
+    core_radius = t.core_radius if t.core_radius != AUTO else CORE_DIAMETERS * d
     core_depth = t.core_depth if t.core_depth != AUTO else min(1.3 * depth + ln, thickness)
     if t.radius != AUTO:
         radius = t.radius
     else:
-        radius = max(15.0 * d, depth)
+        radius = max(RADIUS_DIAMETERS * d, RADIUS_DEPTHS * depth)
         levels = t.grading if t.grading != AUTO else \
             _auto_levels(radius, thickness, core_radius, t.dx)
         radius = max(radius, core_radius + 8.0 * t.dx * 2 ** (levels - 1))

@@ -12,21 +12,24 @@ Question
     ``target.core_depth``), end time 2 ms, at 2 and 3 mm, and compares.
 
     ``--far-field``: what the far field does to the 670 m/s shot on the current numerics
-    (:data:`FAR`): the automatic target (radius P = 0.346 m, graded in 4 levels) against
-    twice and four times the radius, a confined outer face, the uniform lattice, a uniform
-    lattice to P inside a graded ring to 2 P, 2 or 3 lattice levels, levels 32 cells wide
-    (``target.grading_band``) and a fine core of 12 d, at 2 mm (and some at 4 / 3 / 1.5 /
-    1 mm). It separates the free lateral face's reflected wave (the radius) from the grading's
-    own error (the lattice inside a radius that no longer matters).
+    (:data:`FAR`): the automatic target of 23 Dec 2026 (radius P = 0.346 m, a fine core of
+    2 d, graded in 4 levels; written out, :data:`OLD_AUTO`) against twice and four times the
+    radius, a confined outer face, the uniform lattice, a uniform lattice to P inside a graded
+    ring to 2 P, 2 or 3 lattice levels, levels 32 cells wide (``target.grading_band``), a fine
+    core of 12 d, and the automatic target of 24 Dec 2026 that came out of it (radius 2 P,
+    core 12 d: ``far_default``), at 2 mm (and some at 4 / 3 / 1.5 / 1 mm). It separates the
+    free lateral face's reflected wave (the radius) from the grading's own error (the lattice
+    inside a radius that no longer matters). The other studies of this script (``BIG``,
+    ``WIDE``, ...) set only the sizes they name and take the rest from the current rules.
 
 Command
     ``.venv/bin/python examples/target_size.py [--workers 2] [--wide2] [--wide15]``
     ``.venv/bin/python examples/target_size.py --far-field [--far-dx 0.002 0.003 ...]``
     (``--smoke``: 4 mm, 50 us, in a temporary directory).
 
-Cost measured: see docs/results.md. ``--far-field``: 30 cases, 3.6 h of one core in all on
+Cost measured: see docs/results.md. ``--far-field``: 35 cases, 4.4 h of one core in all on
 these machines (two to four runs side by side; the 1.5 mm uniform and fine-to-P cases 35 and
-44 min), ``--far-dx 0.003 0.002`` 1.2 h.
+44 min, the 1.5 mm 12 d core 24 min), ``--far-dx 0.003 0.002`` 1.6 h.
 
 Output files
     the table (Markdown) on stdout; with ``--far-field`` also ``docs/figures/far_field_670.png``
@@ -48,6 +51,7 @@ import numpy as np
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from coupling.scene import load_scene
 from examples.common import (RUNS, SMOKE, history, machine_note, markdown_table, save_figure,
                              study_parser)
 from examples.paper_sweep import depth_table
@@ -86,31 +90,45 @@ WIDE15 = {670.0: ({"target.radius": 0.35}, "size_wide15", (0.0015,)),
           722.0: ({"target.radius": 0.39}, "size_wide15", (0.0015,))}
 THICK = {670.0: ({"target.thickness": 1.0}, "size_thick670", (0.003,))}
 
-#: ``--far-field`` (670 m/s): variant -> (what it is, scene overrides, spacings [m]). The auto
-#: target there is 0.346 x 0.596 m with a fine core of radius 2 d = 25.8 mm, 4 levels
-#: (``coupling.sizing``); "P" below is that radius (Forrestal's depth).
+#: The automatic target of 23 Dec 2026 at 670 m/s, written out so that the far-field study keeps
+#: its meaning under the current rules (``coupling.sizing``, since 24 Dec 2026: radius
+#: max(30 d, 2 P), core 12 d): radius P (Forrestal's depth, 0.346 m), a fine core of radius
+#: 2 d = 25.8 mm; with them the automatic levels are 4: the lattice of those runs to the bit.
+P670 = load_scene("forrestal").reference_depth(670.0)
+OLD_CORE = 2.0 * load_scene("forrestal").projectile.diameter
+OLD_AUTO = {"target.radius": P670, "target.core_radius": OLD_CORE}
+
+#: ``--far-field`` (670 m/s): variant -> (what it is, scene overrides, spacings [m]). "P"
+#: below is the radius of the 23 Dec automatic target (Forrestal's depth, :data:`P670`);
+#: every variant but ``far_default`` writes its lattice out (:data:`OLD_AUTO`), so it does not
+#: move with the automatic rules.
 FAR: dict[str, tuple[str, dict[str, Any], tuple[float, ...]]] = {
-    "far_auto": ("auto: radius P, 4 levels", {}, (0.004, 0.003, 0.002, 0.0015, 0.001)),
-    "far_r2": ("radius 2 P, 4 levels", {"target.radius": 0.7},
+    "far_auto": ("auto of 23 Dec: radius P, 4 levels", OLD_AUTO,
+                 (0.004, 0.003, 0.002, 0.0015, 0.001)),
+    "far_r2": ("radius 2 P, 4 levels", {**OLD_AUTO, "target.radius": 0.7},
                (0.004, 0.003, 0.002, 0.0015, 0.001)),
-    "far_r4": ("radius 4 P, 4 levels", {"target.radius": 1.4}, (0.002,)),
-    "far_confined": ("radius P, confined outer face", {"target.outer": "confined"}, (0.002,)),
-    "far_uniform": ("radius P, uniform", {"target.grading": 1},
+    "far_r4": ("radius 4 P, 4 levels", {**OLD_AUTO, "target.radius": 1.4}, (0.002,)),
+    "far_confined": ("radius P, confined outer face", {**OLD_AUTO, "target.outer": "confined"},
+                     (0.002,)),
+    "far_uniform": ("radius P, uniform", {**OLD_AUTO, "target.grading": 1},
                     (0.004, 0.003, 0.002, 0.0015)),
     "far_uniform_r2": ("uniform to P, 2 levels to 2 P",
                        {"target.radius": 0.7, "target.core_radius": 0.346},
                        (0.003, 0.002, 0.0015)),
-    "far_g2": ("radius P, 2 levels", {"target.grading": 2}, (0.003, 0.002)),
-    "far_g3": ("radius P, 3 levels", {"target.grading": 3}, (0.003, 0.002)),
-    "far_r2_g2": ("radius 2 P, 2 levels", {"target.radius": 0.7, "target.grading": 2},
-                  (0.002,)),
-    "far_r2_g3": ("radius 2 P, 3 levels", {"target.radius": 0.7, "target.grading": 3},
-                  (0.002,)),
+    "far_g2": ("radius P, 2 levels", {**OLD_AUTO, "target.grading": 2}, (0.003, 0.002)),
+    "far_g3": ("radius P, 3 levels", {**OLD_AUTO, "target.grading": 3}, (0.003, 0.002)),
+    "far_r2_g2": ("radius 2 P, 2 levels",
+                  {**OLD_AUTO, "target.radius": 0.7, "target.grading": 2}, (0.002,)),
+    "far_r2_g3": ("radius 2 P, 3 levels",
+                  {**OLD_AUTO, "target.radius": 0.7, "target.grading": 3}, (0.002,)),
     "far_r2_band32": ("radius 2 P, 4 levels of 32 cells",
-                      {"target.radius": 0.7, "target.grading_band": 32},
+                      {**OLD_AUTO, "target.radius": 0.7, "target.grading_band": 32},
                       (0.003, 0.002, 0.0015)),
     "far_r2_core12d": ("radius 2 P, core 12 d", {"target.radius": 0.7,
-                                                 "target.core_radius": 0.155}, (0.003,)),
+                                                 "target.core_radius": 0.155},
+                       (0.003, 0.002, 0.0015)),
+    "far_default": ("auto of 24 Dec: radius 2 P, core 12 d, 3 levels", {},
+                    (0.004, 0.003, 0.002)),
 }
 
 

@@ -90,16 +90,18 @@ def _check_low(row, lo, hi):
 
 
 #: regression pin: depth / Forrestal's small-velocity limit at 100 m/s, 4 mm, measured
-#: 2.7852 (17 Dec 2026, the numerics defaults of the numerics issue: Cullen & Dehnen, h from
-#: the density, penalty contact at 4 mm with the contact radius fixed by the initial spacing;
-#: ``run_case({"impact.velocity": 100.0, "target.dx": 0.004})``; 2.6666 with the radius that
-#: followed the current spacing, 2.0096 with the earlier defaults)
-LOW_100_RATIO_PIN = 2.7852
+#: 2.3147 (24 Dec 2026, the automatic target of radius 30 d with a fine core of 12 d;
+#: ``run_case({"impact.velocity": 100.0, "target.dx": 0.004})``; 2.7852 with radius 15 d and
+#: the 2 d core (17 Dec 2026, the numerics defaults of the numerics issue: Cullen & Dehnen, h
+#: from the density, penalty contact at 4 mm with the contact radius fixed by the initial
+#: spacing), 2.6666 with the radius that followed the current spacing, 2.0096 with the earlier
+#: defaults)
+LOW_100_RATIO_PIN = 2.3147
 
 
 def test_low_velocity_100_regression_pin_fast():
     """100 m/s, 4 mm, auto-sized target, full shot. Forrestal's small-velocity limit is an
-    extension of his law, not data, and the code goes 2.8x deeper at 4 mm (1.6x at 2 mm with
+    extension of his law, not data, and the code goes 2.3x deeper at 4 mm (1.5x at 2 mm with
     the wall particles; docs/results.md): this pins today's ratio to 2 %, besides the physical
     checks (stops, nothing inside, energy)."""
     row = run_case({"impact.velocity": 100.0, "target.dx": 0.004})
@@ -107,15 +109,16 @@ def test_low_velocity_100_regression_pin_fast():
 
 
 #: regression pins: depth / Forrestal's small-velocity limit at 50 and 100 m/s, 4 and 2 mm,
-#: end time 3 ms, measured 3.2748 / 2.0188 (50 m/s) and 2.7852 / 1.5741 (100 m/s) (17 Dec 2026,
-#: the numerics defaults: penalty contact alone at 4 mm, wall particles with the free-slip
-#: image at 2 mm, the contact radius fixed by the initial spacing; 3.1605 / 1.9860 and
-#: 2.6666 / 1.6184 with the radius that followed the current spacing; 2.1140 and 1.7165 at
-#: 2 mm with the normal-only wall pair; ``run_case({"impact.velocity": v, "target.dx": dx,
-#: "numerics.end_time": 3e-3})``). The earlier band [1, 3] was sized to the gap, not to a
-#: reference (the numerics issue, item 7).
-LOW_FULL_RATIO_PINS = {(50.0, 0.004): 3.2748, (50.0, 0.002): 2.0188,
-                       (100.0, 0.004): 2.7852, (100.0, 0.002): 1.5741}
+#: end time 3 ms, measured 3.1605 / 1.9465 (50 m/s) and 2.3147 / 1.5362 (100 m/s) (24 Dec
+#: 2026, the automatic target of radius 30 d with a fine core of 12 d: penalty contact alone
+#: at 4 mm, wall particles with the free-slip image at 2 mm; ``run_case({"impact.velocity": v,
+#: "target.dx": dx, "numerics.end_time": 3e-3})``); 3.2748 / 2.0188 and 2.7852 / 1.5741 with
+#: radius 15 d and the 2 d core (17 Dec 2026, the numerics defaults, the contact radius fixed
+#: by the initial spacing); 3.1605 / 1.9860 and 2.6666 / 1.6184 with the radius that followed
+#: the current spacing; 2.1140 and 1.7165 at 2 mm with the normal-only wall pair. The earlier
+#: band [1, 3] was sized to the gap, not to a reference (the numerics issue, item 7).
+LOW_FULL_RATIO_PINS = {(50.0, 0.004): 3.1605, (50.0, 0.002): 1.9465,
+                       (100.0, 0.004): 2.3147, (100.0, 0.002): 1.5362}
 
 
 @pytest.mark.slow
@@ -378,11 +381,12 @@ def _check_perforation(row, sc, semi_depth):
 
 
 #: regression pin: this code's semi-infinite depth of the 670 m/s shot at 4 mm, CFL 0.3 [m],
-#: measured 0.4091 (17 Dec 2026, the numerics issue's defaults, penalty contact at 4 mm with
-#: the contact radius fixed by the initial spacing; ``penetrate run forrestal --dx 0.004``;
-#: test_perforation_full recomputes it); 0.4333 with the radius that followed the current
-#: spacing, 0.2599 with the earlier defaults
-SEMI_INFINITE_4MM_PIN = 0.4091
+#: measured 0.4103 (24 Dec 2026, the automatic target of radius 2 P with a fine core of 12 d;
+#: ``penetrate run forrestal --dx 0.004``; test_perforation_full recomputes it); 0.4091 with
+#: radius P and the 2 d core (17 Dec 2026, the numerics issue's defaults, penalty contact at
+#: 4 mm with the contact radius fixed by the initial spacing), 0.4333 with the radius that
+#: followed the current spacing, 0.2599 with the earlier defaults
+SEMI_INFINITE_4MM_PIN = 0.4103
 
 
 def test_perforation_thin_slab_regression_pin_fast():

@@ -204,11 +204,11 @@ def test_resolved_sizes_from_forrestal_depth(forrestal):
     depth = forrestal_depth(670.0, 0.064, 0.0129, 3.0, 2440.0, 14e6)
     ln = 0.0129 * math.sqrt(3.0 - 0.25)
     assert t.thickness == pytest.approx(max(1.6 * depth + 2 * ln, 0.1), rel=1e-9)
-    assert t.radius == pytest.approx(max(15 * p.diameter, depth), rel=1e-9)
-    assert t.core_radius == pytest.approx(2 * p.diameter)
+    assert t.radius == pytest.approx(max(30 * p.diameter, 2 * depth), rel=1e-9)
+    assert t.core_radius == pytest.approx(12 * p.diameter)
     assert t.core_depth == pytest.approx(1.3 * depth + ln, rel=1e-9)
-    assert t.grading == 1 + math.floor(math.log2(t.radius / t.core_radius))     # = 4 levels
-    assert t.grading == 4
+    assert t.grading == 1 + math.floor(math.log2(t.radius / t.core_radius))     # = 3 levels
+    assert t.grading == 3
     assert forrestal.with_values({"target.grading": "none"}).target.grading == 1
     assert run.numerics.end_time == pytest.approx(5 * depth / 670.0 + 2e-4, rel=1e-9)
 
@@ -231,7 +231,8 @@ def test_resolved_target_grows_with_velocity(forrestal):
     assert slow.thickness < fast.thickness and slow.radius <= fast.radius
     assert slow.thickness == pytest.approx(1.6 * 0.1281 + 2 * 0.0214, rel=0.01)
     assert fast.thickness == pytest.approx(1.6 * 0.7548 + 2 * 0.0214, rel=0.01)
-    assert slow.radius == pytest.approx(15 * 0.0129)         # 15 d wins at low speed
+    assert slow.radius == pytest.approx(30 * 0.0129)         # 30 d wins at low speed
+    assert fast.radius == pytest.approx(2 * 0.7548, rel=0.01)   # 2 P at high speed
 
 
 def test_resolved_keeps_explicit_values_and_mass_from_density(forrestal):
@@ -254,7 +255,7 @@ def test_resolved_target_is_a_valid_sph_lattice(forrestal, velocity):
     lat = lattice.graded(t.radius, t.thickness, t.dx, t.core_radius, t.core_depth,
                          levels=t.grading)
     fine = lat.dx == t.dx
-    assert lat.x[fine, 0].max() >= t.core_radius - t.dx          # the fine core reaches 2 d
+    assert lat.x[fine, 0].max() >= t.core_radius - t.dx          # the fine core reaches 12 d
     scene = forrestal.with_velocity(velocity)
     path = scene.reference_depth() + scene.projectile.nose_length()
     assert lat.x[fine, 1].max() >= path                         # and past the nose's path
