@@ -4,7 +4,8 @@ Question
     How does the final depth of the paper's 670 m/s shot (rigid projectile, the product's default
     numerics) change with the finest particle spacing dx, on the graded lattice (the default,
     ``target.grading = "auto"``) and on the uniform one (``target.grading = 1``: the whole
-    0.346 m x 0.596 m section at dx), and what does each spacing cost? Per run: particles, steps,
+    section at dx, 0.692 m x 0.596 m since the automatic target of 24 Dec 2026, 0.346 m x
+    0.596 m before), and what does each spacing cost? Per run: particles, steps,
     wall time, depth, the change against the finest run and the error against Forrestal's depth;
     the Richardson limit of the three finest graded runs when their increments shrink, and the
     time to answer (the cheapest run within 5 % of the converged depth: that limit, or the
@@ -182,8 +183,8 @@ def plot(rows: Sequence[dict[str, Any]], png: Path, reference: float,
         ax.grid(alpha=0.3, which="both")
         ax.legend()
     fig.suptitle("Accuracy against cost: 670 m/s, rigid projectile, auto target "
-                 f"(radius P = 0.346 m); converged depth {reference * 1e3:.1f} mm "
-                 f"({reference_label})", fontsize=10)
+                 f"(coupling.sizing: radius 2 P, core 12 d); converged depth "
+                 f"{reference * 1e3:.1f} mm ({reference_label})", fontsize=10)
     return save_figure(fig, png, dpi=120)
 
 
