@@ -18,9 +18,10 @@ The rules (``P`` = Forrestal's depth at the striking velocity,
   cover the zone the paper's damage reaches around the tunnel (radius d/2) and the whole path
   with a 30 % margin. Measured at 2 mm in the wide target against a lattice fine to the
   radius (R = 30 d at 371 m/s, fine to 15 d; R = 0.7 m at 670 m/s, fine to P): a core of
-  2 / 4 / 6 / 8 / 12 d gives -8.9 / -4.7 / -0.7 / -1.6 / -0.1 % at 371 m/s and 2 / 8 / 12 d
-  -1.3 / +0.13 / -0.10 % at 670 m/s: coarser particles in that zone damage less and hold the
-  projectile back. It costs about 3.8x the particles of the 2 d core of 23 Dec 2026.
+  2 / 4 / 6 / 8 / 12 d gives -8.9 / -4.7 / -0.7 / -1.6 / -0.1 % at 371 m/s and 2 / 6 / 8 /
+  12 d -1.3 / -1.6 / +0.13 / -0.10 % at 670 m/s: coarser particles in that zone damage less
+  and hold the projectile back. With the radius above it costs 4.4x the particles of the
+  target of 23 Dec 2026 at 670 m/s and 2 mm (24,792 against 5,668), 4.8x at 371 m/s.
 - ``grading = 1 + clip(floor(log2(radius / core_radius)), 0, 3)`` levels (``sph.lattice.graded``:
   level k has spacing dx 2^k, 1 level = uniform): one doubling per factor 2 in radius outside the
   core, reduced until the coarsest spacing ``dx 2^(levels-1)`` is <= min(radius, thickness) / 2

@@ -19,10 +19,10 @@ from coupling.simulation import simulate
 COARSE = 0.003  # the coarsest spacing with the wall particles (module docstring)
 
 #: The trend and the rigid-against-elastic checks compare shots with each other, not with
-#: Forrestal: they run on the fine core of 23 Dec 2026 (2 d = 25.8 mm, a quarter of the
-#: automatic 12 d core's particles), which costs a depth error of a few per cent (-8.9 % at
-#: 371 m/s, -1.3 % at 670 m/s at 2 mm, docs/results.md, "The default far field") that the
-#: comparisons do not need.
+#: Forrestal: they run on the fine core of 23 Dec 2026 (2 d = 25.8 mm, a fifth to a third of
+#: the particles of the automatic 12 d core), which costs a depth error of a few per cent
+#: (-8.9 % at 371 m/s, -1.3 % at 670 m/s at 2 mm, docs/results.md, "The default far field")
+#: that the comparisons do not need.
 CHEAP_CORE = {"target.core_radius": 2.0 * 0.0129}
 
 
