@@ -94,8 +94,9 @@ THICK = {670.0: ({"target.thickness": 1.0}, "size_thick670", (0.003,))}
 #: its meaning under the current rules (``coupling.sizing``, since 24 Dec 2026: radius
 #: max(30 d, 2 P), core 12 d): radius P (Forrestal's depth, 0.346 m), a fine core of radius
 #: 2 d = 25.8 mm; with them the automatic levels are 4: the lattice of those runs to the bit.
-P670 = load_scene("forrestal").reference_depth(670.0)
-OLD_CORE = 2.0 * load_scene("forrestal").projectile.diameter
+_FORRESTAL = load_scene("forrestal")
+P670 = _FORRESTAL.reference_depth(670.0)
+OLD_CORE = 2.0 * _FORRESTAL.projectile.diameter
 OLD_AUTO = {"target.radius": P670, "target.core_radius": OLD_CORE}
 
 #: ``--far-field`` (670 m/s): variant -> (what it is, scene overrides, spacings [m]). "P"
