@@ -77,7 +77,8 @@ def run(dx: float = PRODUCTION_DX, velocities: Sequence[float] = VELOCITIES,
 
 def depth_table(out_dir: Path) -> list[dict[str, Any]]:
     """One row per finished case of ``out_dir``, by velocity: velocity [m/s], depth [m],
-    reference [m], relative error (depth / reference - 1), status, particles, steps, wall [s]."""
+    reference [m], relative error (depth / reference - 1), status, particles, steps, wall [s],
+    the target's radius [m] (its resolved scene)."""
     from coupling.scene import load_scene
 
     rows = []
@@ -89,7 +90,8 @@ def depth_table(out_dir: Path) -> list[dict[str, Any]]:
                      "reference": ref, "error": float(s["penetration_depth_m"]) / ref - 1.0,
                      "status": s["status"], "particles": int(s["n_particles"]),
                      "steps": int(s["n_steps"]), "wall": float(s["wall_time_s"]),
-                     "dx": float(s["dx_m"]), "end_velocity": float(s["final_velocity_m_s"])})
+                     "dx": float(s["dx_m"]), "end_velocity": float(s["final_velocity_m_s"]),
+                     "radius": float(scene.target.radius)})
     return sorted(rows, key=lambda r: r["velocity"])
 
 

@@ -186,11 +186,11 @@ def _dress(ax, xlabel: str, ylabel: str, title: str) -> None:
 
 
 def far_figure(rows, dirs: dict[str, Path], png: Path, echo_dx: float = 0.002,
-               radius: float = 0.346, max_dx: float = 0.003) -> Path:
+               radius: float = P670, max_dx: float = 0.003) -> Path:
     """Two panels: the depth [mm] against dx [mm] <= ``max_dx`` [m] of every variant with two or
-    more such spacings (radius 2 P dashed; Forrestal's depth dotted), and v(radius P) -
-    v(radius 2 P) [m/s] against time [us] for :data:`ECHO_PAIRS` at ``echo_dx`` [m], with
-    2 radius / :data:`C_P` marked."""
+    more such spacings (targets wider than ``radius`` [m], by the runs' own radius, dashed;
+    Forrestal's depth dotted), and v(radius P) - v(radius 2 P) [m/s] against time [us] for
+    :data:`ECHO_PAIRS` at ``echo_dx`` [m], with 2 radius / :data:`C_P` marked."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -201,7 +201,7 @@ def far_figure(rows, dirs: dict[str, Path], png: Path, echo_dx: float = 0.002,
         sel = sorted((r for r in rows if r["variant"] == name and r["dx"] <= max_dx),
                      key=lambda r: r["dx"])
         if len(sel) >= 2:
-            wide = float(FAR[name][1].get("target.radius", 0.0)) > radius
+            wide = sel[0]["radius"] > radius * (1.0 + 1e-9)
             ax.plot([r["dx"] * 1e3 for r in sel], [r["depth"] * 1e3 for r in sel],
                     "s--" if wide else "o-", label=FAR[name][0])
     if rows:
