@@ -26,7 +26,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 from coupling.scene import load_scene  # noqa: E402
 from examples import (backstop_lining, backstop_offset, common, contact_split,  # noqa: E402
                       convergence, knobs, nose_force, paper_sweep, rigid_vs_elastic,
-                      target_size, taylor_4340, validation)
+                      target_size, taylor_4340, validation, viscous_map)
 
 
 def _fake_case(root: Path, name: str, scene, **summary) -> Path:
@@ -395,6 +395,28 @@ def test_contact_split_impulses_add_up_to_the_momentum_loss():
     assert fine["penalty"].shape[0] == 10
     np.testing.assert_allclose(fine["penalty"].sum(axis=0), pen.sum(axis=0), rtol=1e-12,
                                atol=1e-12)      # the same run, cut finer
+
+
+def test_viscous_map_bins_add_up_and_weight_alpha():
+    """examples/viscous_map.py on a 3 mm, 30 us shot: the bins hold all the viscous heating of
+    the pair loops, which is the run's own viscous work to within the leapfrog's correction
+    (a few per cent, sph.rates.viscous_heating_scale); the heating-weighted alpha_i lies in
+    [alpha_min, 1] with the switch and is exactly 1 without it (eqs. 8-9 as printed)."""
+    base = load_scene("forrestal").with_dx(0.003).with_values(
+        {**viscous_map.OVERRIDES, "numerics.end_time": 3e-5})
+    res = viscous_map.run(base, snapshot=0.005)
+    heat = res["heat"]
+    assert res["status"] == "end_time" and heat.sum() > 0.0
+    assert heat.sum() == pytest.approx(res["viscous_work"], rel=0.05)
+    assert heat.sum() == pytest.approx(res["dheat"].sum(), rel=1e-12)
+    mean = res["alpha"][heat > 0] / heat[heat > 0]
+    assert np.all(mean >= base.numerics.alpha_min * (1 - 1e-12)) and np.all(mean <= 1.0)
+    assert res["snap"] is not None and res["snap"][4] >= 0.005
+    assert "alpha_loc" in viscous_map.markdown(res)
+    plain = viscous_map.run(base.with_values({"numerics.viscosity_switch": "none"}))
+    h = plain["heat"]
+    np.testing.assert_allclose(plain["alpha"][h > 0] / h[h > 0], 1.0, rtol=1e-12)
+    assert plain["snap"] is None
 
 
 def test_backstop_lining_splits_the_backstop_force_by_density():
