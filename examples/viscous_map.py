@@ -73,7 +73,8 @@ def run(scene, snapshot: float | None = None) -> dict[str, Any]:
     tgt = sim.target
     d = float(scene.projectile.diameter)
     nr = len(R_EDGES) - 1
-    out = {k: np.zeros((nr, 2)) for k in ("heat", "alpha", "aloc", "damage", "awake")}
+    out = {k: np.zeros((nr, 2)) for k in ("heat", "alpha", "aloc", "damage", "awake",
+                                          "balsara")}
     out["dheat"] = np.zeros(len(D_EDGES) - 1)
     out["dalpha"] = np.zeros(len(D_EDGES) - 1)
     n = tgt.state.x.shape[0]
@@ -97,8 +98,12 @@ def run(scene, snapshot: float | None = None) -> dict[str, Any]:
         flat = row * 2 + col
         alpha = tgt.alpha[:n]
         aloc = tgt._aloc[:n] if tgt._alpha_mode else alpha
+        dv, w = tgt._d[:n], tgt._w[:n]   # the step's d (n, 4) and spin w_rz (n,) [1/s]
+        div = np.abs(dv[:, 0] + dv[:, 1] + dv[:, 2])
+        balsara = div / (div + 2.0 * np.abs(w) + 1e-300)
         for key, w in (("heat", heat), ("alpha", heat * alpha), ("aloc", heat * aloc),
-                       ("damage", heat * st.damage), ("awake", heat * (alpha >= AWAKE))):
+                       ("damage", heat * st.damage), ("awake", heat * (alpha >= AWAKE)),
+                       ("balsara", heat * balsara)):
             out[key] += np.bincount(flat, weights=w, minlength=2 * nr).reshape(nr, 2)
         drow = np.clip(np.searchsorted(D_EDGES, st.damage, side="right") - 1, 0,
                        len(D_EDGES) - 2)
@@ -126,12 +131,13 @@ def markdown(res: dict[str, Any]) -> str:
                 continue
             rows.append([name, where, f"{100 * h / total:.1f}", f"{res['alpha'][i, j] / h:.3f}",
                          f"{res['aloc'][i, j] / h:.3f}", f"{100 * res['awake'][i, j] / h:.0f}",
-                         f"{res['damage'][i, j] / h:.2f}"])
+                         f"{res['damage'][i, j] / h:.2f}", f"{res['balsara'][i, j] / h:.2f}"])
     parts = ["viscous heating by the particle's present radius and place (ahead of the nose "
-             "tip or beside the body), with its heating-weighted alpha_i, alpha_loc and damage\n\n"
+             "tip or beside the body), with its heating-weighted alpha_i, alpha_loc, damage and "
+             "Balsara's ratio |div v| / (|div v| + |curl v|) (1: compression, 0: shear)\n\n"
              + markdown_table([("r", "l"), ("where", "l"), ("heat %", "r"), ("alpha", "r"),
                                ("alpha_loc", "r"), (f"alpha >= {AWAKE:g} %", "r"),
-                               ("damage", "r")], rows)]
+                               ("damage", "r"), ("div / (div + curl)", "r")], rows)]
     dl = ["0-0.1", "0.1-0.5", "0.5-0.9", "0.9-0.999", "1"]
     drows = [[dl[k], f"{100 * res['dheat'][k] / total:.1f}",
               f"{res['dalpha'][k] / res['dheat'][k]:.3f}" if res["dheat"][k] > 0 else "-"]
@@ -162,7 +168,8 @@ def plot(res: dict[str, Any], png: Path, d: float) -> Path | None:
     x, alpha, qcum, damage = x[keep], alpha[keep], qcum[keep], damage[keep]
     fig, axes = plt.subplots(1, 3, figsize=(11, 7.5), sharey=True)
     for ax, val, title, kw in (
-            (axes[0], alpha, "alpha_i (Cullen & Dehnen)", dict(vmin=0, vmax=1, cmap="viridis")),
+            (axes[0], np.maximum(alpha, 1e-3), "alpha_i (Cullen & Dehnen)",
+             dict(norm=LogNorm(vmin=1e-3, vmax=1.0), cmap="viridis")),
             (axes[1], np.maximum(qcum, 1.0), "cumulative viscous heat [J/kg]",
              dict(norm=LogNorm(vmin=1e2, vmax=max(1e3, float(qcum.max()))), cmap="magma")),
             (axes[2], damage, "damage", dict(vmin=0, vmax=1, cmap="cividis"))):
