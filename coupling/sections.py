@@ -225,7 +225,8 @@ class NumericsSpec:
     tensile_instability ``"none"|"artificial_stress"``; viscosity_switch ``"cullen_dehnen"``
     (default: a time-dependent coefficient per particle that rises in a shock and decays
     elsewhere, sph.target.SPHNumerics; floor alpha_min [-], decay constant alpha_decay [-],
-    shock threshold alpha_kappa [-]), ``"morris_monaghan"`` (the same idea, Morris & Monaghan
+    shock threshold alpha_kappa [-], alpha_floor ``"constant"`` or ``"balsara"``: the floor
+    times Balsara's ratio, asleep in shear flow), ``"morris_monaghan"`` (the same idea, Morris & Monaghan
     1997), ``"balsara"`` (Balsara's factor on the viscosity) or ``"none"`` (eqs. 8-9 exactly as
     printed); end_time [s] or ``"auto"``; contact_stiffness [-] (penalty factor kappa =
     (omega dt)^2 of the contact oscillator, coupling/contact.py); contact_damping [-] (its
@@ -266,6 +267,7 @@ class NumericsSpec:
     alpha_min: float = _key(0.02, lo=0.0, hi=1.0)
     alpha_decay: float = _key(0.05, lo=0.0, hi=1.0, lo_open=True)
     alpha_kappa: float = _key(1.0, lo=0.0, hi=10.0, lo_open=True)
+    alpha_floor: str = _key("constant", kind="choice", choices=("constant", "balsara"))
     end_time: float | str = _key(AUTO, dim="time", lo=0.0, hi=10.0, lo_open=True, auto=True)
     contact_stiffness: float = _key(0.2, lo=0.0, hi=1.0, lo_open=True)
     contact_damping: float = _key(0.5, lo=0.0, hi=1.0)

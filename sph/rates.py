@@ -1073,7 +1073,7 @@ SWITCH_MORRIS_MONAGHAN = 2
 
 @njit(cache=True, parallel=True)
 def alpha_loop(pk, idx, cnt, d, dt, mode, alpha_min, alpha_max, ell, kappa, alpha, divprev,
-               aloc):
+               aloc, w, floor_shear):
     """Time-dependent viscosity coefficient alpha_i (the pair viscosity is scaled by
     (alpha_i + alpha_j) / 2, through pk[:, PK_FV]); call once per step after the strain rates.
 
@@ -1083,7 +1083,10 @@ def alpha_loop(pk, idx, cnt, d, dt, mode, alpha_min, alpha_max, ell, kappa, alph
     constant [-]; kappa the shock threshold of alpha_loc [-] (1: Cullen & Dehnen). Updates
     alpha (N,) [-] and divprev (N,) (div v of the last call [1/s]); writes aloc (N,), the
     local target alpha_loc of Cullen & Dehnen (diagnostic; MM97: the source
-    max(-div v, 0) tau). Row i only (thread-count independent).
+    max(-div v, 0) tau). w (N,) the spin w_rz [1/s]; floor_shear: if True the floor is
+    alpha_min f_i with Balsara's ratio f_i = |div v| / (|div v| + |curl v| + 1e-4 c_i / h_i)
+    (|curl v| = 2 |w_rz|), so it sleeps in shear flow (``SPHNumerics.alpha_floor = "balsara"``),
+    else alpha_min. Row i only (thread-count independent).
 
     Per particle, with h_i = 2 hh_i and the signal speed
     v_sig,i = max(c_i, max_j [(c_i + c_j)/2 - min(0, v_ij . x_ij / r_ij)]) over r_ij < 2 h_ij:
@@ -1150,6 +1153,10 @@ def alpha_loop(pk, idx, cnt, d, dt, mode, alpha_min, alpha_max, ell, kappa, alph
                 den += wa
         hown = 2.0 * hi
         tau = hown / (2.0 * ell * vsig) if vsig > 0.0 else math.inf
+        floor = alpha_min
+        if floor_shear:
+            adiv = abs(div)
+            floor = alpha_min * adiv / (adiv + 2.0 * abs(w[i]) + 1e-4 * ci / hown + 1e-300)
         a = alpha[i]
         if mode == SWITCH_CULLEN_DEHNEN:
             big_r = num / den if den > 0.0 else 0.0
@@ -1163,7 +1170,7 @@ def alpha_loop(pk, idx, cnt, d, dt, mode, alpha_min, alpha_max, ell, kappa, alph
             ha = hown * hown * xi * max(-ddiv, 0.0)
             vk = kappa * vsig
             loc = alpha_max * ha / (vk * vk + ha) if ha > 0.0 else 0.0
-            loc = max(loc, alpha_min)
+            loc = max(loc, floor)
             if a < loc:
                 a = loc
             else:
@@ -1171,7 +1178,7 @@ def alpha_loop(pk, idx, cnt, d, dt, mode, alpha_min, alpha_max, ell, kappa, alph
             aloc[i] = loc
         else:
             src = max(-div, 0.0)
-            a = (a + dt * (alpha_min / tau + src * alpha_max)) / (1.0 + dt * (1.0 / tau + src))
+            a = (a + dt * (floor / tau + src * alpha_max)) / (1.0 + dt * (1.0 / tau + src))
             aloc[i] = src * tau
         alpha[i] = a
         divprev[i] = div

@@ -53,6 +53,7 @@ from .particles import GEOMETRIES, Particles
 
 TENSILE = ("none", "artificial_stress")
 VISCOSITY_SWITCHES = ("none", "balsara", "cullen_dehnen", "morris_monaghan")
+ALPHA_FLOORS = ("constant", "balsara")
 _ALPHA_MODES = {"cullen_dehnen": rates.SWITCH_CULLEN_DEHNEN,
                 "morris_monaghan": rates.SWITCH_MORRIS_MONAGHAN}
 SMOOTHINGS = ("area", "density")
@@ -91,6 +92,9 @@ class SPHNumerics:
         particle in [alpha_min, 1] in place of f (sph.rates.alpha_loop): it rises in a shock and
         decays over tau = h / (2 alpha_decay v_sig) elsewhere. alpha = 1 is eqs. 8-9 as printed.
     alpha_min: the floor of alpha_i [-], in [0, 1]; alpha_decay: the decay constant l [-], > 0.
+    alpha_floor: "constant" (alpha_i >= alpha_min everywhere) or "balsara" (alpha_i >= alpha_min
+        f_i with Balsara's ratio f_i above: the floor sleeps in shear flow, such as the lining
+        sliding along the projectile, and stays in compression).
     smoothing: how a particle's half smoothing length hh = h_i / 2 follows it: "area" (the
         paper: sqrt(A_i / pi) of its current r-z area A_i = m_i / (2 pi r_i rho_i), which a ring
         pushed outward loses although it keeps its extent along z) or "density"
@@ -119,6 +123,7 @@ class SPHNumerics:
     alpha_min: float = 0.02
     alpha_decay: float = 0.05
     alpha_kappa: float = 1.0
+    alpha_floor: str = "constant"
     wall_viscosity: float = 1.0
     smoothing: str = "area"
     wall_stress: str = "image"
@@ -149,6 +154,9 @@ class SPHNumerics:
         check_range("alpha_min", self.alpha_min, 0.0, 1.0, lo_open=False)
         check_range("alpha_decay", self.alpha_decay, 0.0, 1.0)
         check_range("alpha_kappa", self.alpha_kappa, 0.0, 10.0)
+        if self.alpha_floor not in ALPHA_FLOORS:
+            raise ParameterError(f"alpha_floor = {self.alpha_floor!r} is not known: use one of "
+                                 f"{ALPHA_FLOORS}")
         if not isinstance(self.gradient_correction, bool):
             raise ParameterError(f"gradient_correction = {self.gradient_correction!r} is out of "
                                  "range: it must be True or False")
@@ -442,7 +450,7 @@ class Target:
             rates.alpha_loop(self._pk, self.nlist.idx, self.nlist.cnt, self._d, dt,
                              self._alpha_mode, nm.alpha_min, 1.0, nm.alpha_decay,
                              nm.alpha_kappa, self.alpha,
-                             self._divprev, self._aloc)
+                             self._divprev, self._aloc, self._w, nm.alpha_floor == "balsara")
         if self.n_wall:
             np.add(self.deas, self.dewall, out=self._deh)
             deh = self._deh

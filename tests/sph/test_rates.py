@@ -5,7 +5,7 @@ dissipation."""
 import numpy as np
 import pytest
 
-from sph import Boundary, SPHNumerics, Target
+from sph import Boundary, SPHNumerics, Target, rates
 
 from .helpers import block, flat_wall, paper_elastic
 
@@ -266,3 +266,38 @@ def test_wall_static_pressure_holds_a_particle_row():
     free.state.p[:] = 1e8
     free.compute_rates()
     assert np.abs(free.state.a[bottom & ~side, 1]).max() > 0.1 * free_push
+
+
+@pytest.mark.parametrize("mode", [rates.SWITCH_CULLEN_DEHNEN, rates.SWITCH_MORRIS_MONAGHAN])
+def test_alpha_floor_sleeps_in_shear_and_stays_in_compression(mode):
+    """sph.rates.alpha_loop on isolated particles held at a steady expansion (div v > 0 and
+    unchanging: both switches' sources are zero): from alpha = 1 the coefficient decays to its
+    floor. With the constant floor that is alpha_min with and without spin; with the Balsara
+    floor it is alpha_min f, f = |div v| / (|div v| + |curl v| + 1e-4 c / h): alpha_min without
+    spin, 1 % of it where the curl is 99 times the divergence (the lining sliding along a
+    projectile is such a shear flow)."""
+    n, c, hh, amin = 2, 3000.0, 1e-3, 0.02
+    pk = np.zeros((n, rates.NPK))
+    pk[:, rates.PK_R] = [1e-2, 1.0]          # far apart: no neighbours
+    pk[:, rates.PK_HH] = hh
+    pk[:, rates.PK_C] = c
+    pk[:, rates.PK_A] = np.pi * hh ** 2
+    idx = np.zeros((n, 1), dtype=np.int64)
+    cnt = np.zeros(n, dtype=np.int64)
+    div = 1e5                                 # [1/s], 1e-4 c / h = 150 1/s beside it
+    d = np.zeros((n, 4))
+    d[:, 1] = div                             # d_zz: expansion along z
+    w = np.array([0.0, 99.0 * abs(div) / 2.0])    # |curl v| = 2 |w_rz| = 99 |div v|
+    tau = 2 * hh / (2 * 0.05 * c)
+    for floor_shear, expect in ((False, [amin, amin]), (True, [amin, amin / 100.0])):
+        # alpha_loop's tau is h / (2 l v_sig) with h = 2 hh and v_sig = c (no neighbours)
+        alpha = np.ones(n)
+        divprev = d[:, :3].sum(axis=1).copy()
+        aloc = np.zeros(n)
+        for _ in range(200):
+            rates.alpha_loop(pk, idx, cnt, d, tau, mode, amin, 1.0, 0.05, 1.0, alpha, divprev,
+                             aloc, w, floor_shear)
+        f = abs(div) / (abs(div) + 2 * w + 1e-4 * c / (2 * hh))
+        exact = amin * f if floor_shear else np.full(n, amin)
+        np.testing.assert_allclose(alpha, exact, rtol=1e-9)
+        np.testing.assert_allclose(alpha, expect, rtol=0.02)

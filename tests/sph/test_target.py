@@ -198,7 +198,13 @@ def test_free_impact_conserves_axial_momentum_to_round_off():
         assert tgt.check_finite() is None
 
 
-SWITCHES = ["none", "balsara", "cullen_dehnen", "morris_monaghan"]
+SWITCHES = ["none", "balsara", "cullen_dehnen", "morris_monaghan", "cullen_dehnen/balsara"]
+
+
+def _switch_numerics(switch):
+    """SPHNumerics of a SWITCHES entry: 'name' or 'name/balsara' (with alpha_floor = 'balsara')."""
+    name, _, floor = switch.partition("/")
+    return SPHNumerics(viscosity_switch=name, alpha_floor=floor or "constant")
 
 
 @pytest.mark.parametrize("switch", SWITCHES)
@@ -213,7 +219,7 @@ def test_results_do_not_depend_on_thread_count(switch):
         for nt in (1, 2):
             numba.set_num_threads(nt)
             mat, parts = _two_blocks()
-            tgt = Target(parts, mat, numerics=SPHNumerics(viscosity_switch=switch))
+            tgt = Target(parts, mat, numerics=_switch_numerics(switch))
             tgt.serial_below = 0                 # use the threads even for this small target
             for _ in range(60):
                 tgt.step()
@@ -229,7 +235,7 @@ def test_checkpoint_continuation_is_bit_identical(switch):
     """get_state after 40 steps, 40 more steps; a fresh target set_state'd and run 40 steps
     ends bit-identical (each viscosity switch)."""
     mat, parts = _two_blocks()
-    nm = SPHNumerics(viscosity_switch=switch)
+    nm = _switch_numerics(switch)
     tgt = Target(parts.copy(), mat, numerics=nm)
     for _ in range(40):
         tgt.step()
@@ -327,6 +333,7 @@ def test_stable_dt_is_the_cfl_limit():
     (dict(artificial_stress_n=0.5), "artificial_stress_n"), (dict(skin_factor=0.0), "skin_factor"),
     (dict(viscosity_switch="magic"), "viscosity_switch"), (dict(alpha_min=1.5), "alpha_min"),
     (dict(alpha_decay=0.0), "alpha_decay"), (dict(alpha_kappa=-1.0), "alpha_kappa"),
+    (dict(alpha_floor="magic"), "alpha_floor"),
 ])
 def test_numerics_validation(kwargs, name):
     with pytest.raises(ParameterError, match=name):
