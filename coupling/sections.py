@@ -226,9 +226,9 @@ class NumericsSpec:
     (default: a time-dependent coefficient per particle that rises in a shock and decays
     elsewhere, sph.target.SPHNumerics; floor alpha_min [-], decay constant alpha_decay [-],
     shock threshold alpha_kappa [-], alpha_floor ``"constant"`` or ``"balsara"``: the floor
-    times Balsara's ratio, asleep in shear flow), ``"morris_monaghan"`` (the same idea, Morris & Monaghan
-    1997), ``"balsara"`` (Balsara's factor on the viscosity) or ``"none"`` (eqs. 8-9 exactly as
-    printed); end_time [s] or ``"auto"``; contact_stiffness [-] (penalty factor kappa =
+    times Balsara's ratio, asleep in shear flow), ``"morris_monaghan"`` (the same idea, Morris
+    & Monaghan 1997), ``"balsara"`` (Balsara's factor on the viscosity) or ``"none"`` (eqs. 8-9
+    exactly as printed); end_time [s] or ``"auto"``; contact_stiffness [-] (penalty factor kappa =
     (omega dt)^2 of the contact oscillator, coupling/contact.py); contact_damping [-] (its
     fraction of critical damping zeta; the energy it takes is booked as contact energy);
     contact_thickness [-] (a particle's contact radius as a fraction of its initial spacing,

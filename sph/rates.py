@@ -1049,6 +1049,14 @@ def dt_loop(x, m, rho, dx0, c, v, mumax, axisym, r_floor, cfl, c_l, c_q, h_densi
     return best
 
 
+@njit(cache=True)
+def balsara_ratio(adiv, curl, c, h):
+    """Balsara's (1995) ratio |div v| / (|div v| + |curl v| + 1e-4 c / h) [-] of one particle:
+    adiv = |div v| [1/s], curl = |curl v| [1/s], c the sound speed [m/s], h its smoothing
+    length [m]; 1 in compression without spin, towards 0 in shear flow."""
+    return adiv / (adiv + curl + 1e-4 * c / h + 1e-300)
+
+
 @njit(parallel=True, cache=True)
 def viscosity_switch_loop(d, w, c, hh, pk):
     """Balsara (1995) switch: pk[:, PK_FV] = f_i = |div v| / (|div v| + |curl v| + 1e-4 c_i / h_i).
@@ -1062,8 +1070,7 @@ def viscosity_switch_loop(d, w, c, hh, pk):
     n = d.shape[0]
     for i in prange(n):
         div = abs(d[i, 0] + d[i, 1] + d[i, 2])
-        curl = 2.0 * abs(w[i])
-        pk[i, PK_FV] = div / (div + curl + 1e-4 * c[i] / (2.0 * hh[i]) + 1e-300)
+        pk[i, PK_FV] = balsara_ratio(div, 2.0 * abs(w[i]), c[i], 2.0 * hh[i])
 
 
 SWITCH_CULLEN_DEHNEN = 1
@@ -1155,8 +1162,7 @@ def alpha_loop(pk, idx, cnt, d, dt, mode, alpha_min, alpha_max, ell, kappa, alph
         tau = hown / (2.0 * ell * vsig) if vsig > 0.0 else math.inf
         floor = alpha_min
         if floor_shear:
-            adiv = abs(div)
-            floor = alpha_min * adiv / (adiv + 2.0 * abs(w[i]) + 1e-4 * ci / hown + 1e-300)
+            floor = alpha_min * balsara_ratio(abs(div), 2.0 * abs(w[i]), ci, hown)
         a = alpha[i]
         if mode == SWITCH_CULLEN_DEHNEN:
             big_r = num / den if den > 0.0 else 0.0

@@ -288,9 +288,8 @@ def test_alpha_floor_sleeps_in_shear_and_stays_in_compression(mode):
     d = np.zeros((n, 4))
     d[:, 1] = div                             # d_zz: expansion along z
     w = np.array([0.0, 99.0 * abs(div) / 2.0])    # |curl v| = 2 |w_rz| = 99 |div v|
-    tau = 2 * hh / (2 * 0.05 * c)
+    tau = 2 * hh / (2 * 0.05 * c)    # alpha_loop's h / (2 l v_sig), h = 2 hh, v_sig = c
     for floor_shear, expect in ((False, [amin, amin]), (True, [amin, amin / 100.0])):
-        # alpha_loop's tau is h / (2 l v_sig) with h = 2 hh and v_sig = c (no neighbours)
         alpha = np.ones(n)
         divprev = d[:, :3].sum(axis=1).copy()
         aloc = np.zeros(n)
