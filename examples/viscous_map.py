@@ -100,11 +100,13 @@ def run(scene, snapshot: float | None = None) -> dict[str, Any]:
         aloc = tgt._aloc[:n] if tgt._alpha_mode else alpha
         dv, w = tgt._d[:n], tgt._w[:n]   # the step's d (n, 4) and spin w_rz (n,) [1/s]
         div = np.abs(dv[:, 0] + dv[:, 1] + dv[:, 2])
+        # the plain ratio |div v| / (|div v| + |curl v|) (0 where both vanish), without the
+        # 1e-4 c / h that sph.rates.balsara_ratio adds for the switch at rest
         balsara = div / (div + 2.0 * np.abs(w) + 1e-300)
-        for key, w in (("heat", heat), ("alpha", heat * alpha), ("aloc", heat * aloc),
-                       ("damage", heat * st.damage), ("awake", heat * (alpha >= AWAKE)),
-                       ("balsara", heat * balsara)):
-            out[key] += np.bincount(flat, weights=w, minlength=2 * nr).reshape(nr, 2)
+        for key, wt in (("heat", heat), ("alpha", heat * alpha), ("aloc", heat * aloc),
+                        ("damage", heat * st.damage), ("awake", heat * (alpha >= AWAKE)),
+                        ("balsara", heat * balsara)):
+            out[key] += np.bincount(flat, weights=wt, minlength=2 * nr).reshape(nr, 2)
         drow = np.clip(np.searchsorted(D_EDGES, st.damage, side="right") - 1, 0,
                        len(D_EDGES) - 2)
         out["dheat"] += np.bincount(drow, weights=heat, minlength=len(D_EDGES) - 1)
