@@ -300,3 +300,72 @@ def test_alpha_floor_sleeps_in_shear_and_stays_in_compression(mode):
         exact = amin * f if floor_shear else np.full(n, amin)
         np.testing.assert_allclose(alpha, exact, rtol=1e-9)
         np.testing.assert_allclose(alpha, expect, rtol=0.02)
+
+
+def _heating(parts, mat, recon, **kw):
+    """devis (N,) [W/kg] and a (N, 2) [m/s^2] of a planar target at parts' state, with the
+    strain rates of that state evaluated first (the limited reconstruction reads them)."""
+    tgt = Target(parts.copy(), mat, numerics=SPHNumerics(viscosity_reconstruction=recon, **kw),
+                 boundary=Boundary(axis="free"), geometry="planar")
+    tgt.strain_rates()
+    tgt.compute_rates()
+    return tgt.devis.copy(), tgt.state.a.copy(), tgt
+
+
+def test_reconstructed_viscosity_sleeps_in_a_linear_flow():
+    """A linear velocity field v = L x (compression and shear) on a disordered lattice: the
+    corrected gradient is exact for it, so every pair's v_ij . x_ij is the linear part the
+    limited reconstruction leaves out: no viscous heating anywhere, where eq. 9 as printed
+    heats every approaching pair."""
+    mat, parts = _disordered("planar", seed=11, nr=16, nz=16)
+    lmat = np.array([[-2e3, 1.5e3], [0.5e3, -1e3]])          # du/dx, du/dz; dv/dx, dv/dz [1/s]
+    parts.v[:] = parts.x @ lmat.T
+    plain, _, _ = _heating(parts, mat, "none")
+    recon, _, tgt = _heating(parts, mat, "limited")
+    # the gradient is exact where the correction is whole (tgt._cm[:, 4] == 1): away from
+    # the free edges, whose particles and neighbours it blends towards plain SPH
+    x = parts.x
+    deep = ((x[:, 0] > 4 * DX) & (x[:, 0] < 12 * DX) & (x[:, 1] > 4 * DX) & (x[:, 1] < 12 * DX))
+    assert deep.sum() >= 40 and np.all(tgt._cm[deep, 4] == 1.0)
+    assert plain[deep].min() > 0.0
+    assert np.abs(recon[deep]).max() < 1e-9 * plain[deep].max()
+    assert np.all(recon <= plain * (1.0 + 1e-12))
+
+
+def test_reconstructed_viscosity_damps_noise_less_than_plain_and_conserves():
+    """Random velocities (particle-scale noise, which no linear field explains): the limited
+    reconstruction still heats (>= 0 per particle, at most eq. 9's heating, since each pair's
+    mu_ij lies between 0 and eq. 9's), its forces conserve momentum pair by pair, and remove
+    exactly the kinetic-energy rate that heats the particles."""
+    mat, parts = _disordered("planar", seed=12)
+    rng = np.random.default_rng(13)
+    parts.v[:] = rng.normal(0.0, 20.0, parts.v.shape)
+    plain, _, _ = _heating(parts, mat, "none")
+    recon, a_all, tgt = _heating(parts, mat, "limited")
+    assert np.all(recon >= 0.0) and recon.sum() > 0.2 * plain.sum()
+    assert np.all(recon <= plain * (1.0 + 1e-12) + 1e-300)
+    _, a_free, _ = _heating(parts, mat, "limited", c_l=0.0, c_q=0.0)
+    f = parts.m[:, None] * a_all
+    scale = np.abs(f).sum(axis=0)
+    assert np.all(np.abs(f.sum(axis=0)) < 1e-13 * scale)
+    power = float(np.sum(parts.m * np.einsum("ij,ij->i", a_all - a_free, parts.v)))
+    assert power == pytest.approx(-float(np.sum(parts.m * recon)), rel=1e-10)
+
+
+def test_linear_part_is_symmetric_and_limited():
+    """sph.rates._linear_part: equal for (i, j) and (j, i) (x_ij -> -x_ij, d_i <-> d_j); the
+    whole projection for equal gradients; zero where the projections differ in sign (a shock
+    front); the harmonic mean in between; faded out for a pair closer than RECON_ETA h."""
+    h, x = 1.2e-3, (0.8e-3, 0.3e-3)
+    di, dj = (-1e3, 2e2, -3e2), (-4e2, 1e2, -1e2)
+    q = lambda d: d[0] * x[0] ** 2 + d[1] * x[1] ** 2 + 2 * d[2] * x[0] * x[1]   # noqa: E731
+    a = rates._linear_part(x[0], x[1], h, *di, *dj)
+    b = rates._linear_part(-x[0], -x[1], h, *dj, *di)
+    assert a == b
+    assert a == pytest.approx(2 * q(di) * q(dj) / (q(di) + q(dj)), rel=1e-14)
+    assert rates._linear_part(x[0], x[1], h, *di, *di) == pytest.approx(q(di), rel=1e-14)
+    assert rates._linear_part(x[0], x[1], h, *di, *(-v for v in dj)) == 0.0
+    close = rates._linear_part(0.1 * x[0], 0.1 * x[1], h, *di, *di)
+    eta = 0.1 * np.hypot(*x) / h
+    assert close == pytest.approx(0.01 * q(di) * np.exp(-((eta - rates.RECON_ETA)
+                                                          / rates.RECON_FOLD) ** 2), rel=1e-12)
