@@ -228,10 +228,7 @@ class NumericsSpec:
     shock threshold alpha_kappa [-], alpha_floor ``"constant"`` or ``"balsara"``: the floor
     times Balsara's ratio, asleep in shear flow), ``"morris_monaghan"`` (the same idea, Morris
     & Monaghan 1997), ``"balsara"`` (Balsara's factor on the viscosity) or ``"none"`` (eqs. 8-9
-    exactly as printed); viscosity_reconstruction ``"none"`` (eq. 9 as printed) or
-    ``"limited"`` (eq. 9 leaves out the part of a pair's velocity difference that a linear
-    field explains, with a limiter that keeps it whole at shocks; sph.target.SPHNumerics);
-    end_time [s] or ``"auto"``; contact_stiffness [-] (penalty factor kappa =
+    exactly as printed); end_time [s] or ``"auto"``; contact_stiffness [-] (penalty factor kappa =
     (omega dt)^2 of the contact oscillator, coupling/contact.py); contact_damping [-] (its
     fraction of critical damping zeta; the energy it takes is booked as contact energy);
     contact_thickness [-] (a particle's contact radius as a fraction of its initial spacing,
@@ -271,7 +268,6 @@ class NumericsSpec:
     alpha_decay: float = _key(0.05, lo=0.0, hi=1.0, lo_open=True)
     alpha_kappa: float = _key(1.0, lo=0.0, hi=10.0, lo_open=True)
     alpha_floor: str = _key("constant", kind="choice", choices=("constant", "balsara"))
-    viscosity_reconstruction: str = _key("none", kind="choice", choices=("none", "limited"))
     end_time: float | str = _key(AUTO, dim="time", lo=0.0, hi=10.0, lo_open=True, auto=True)
     contact_stiffness: float = _key(0.2, lo=0.0, hi=1.0, lo_open=True)
     contact_damping: float = _key(0.5, lo=0.0, hi=1.0)

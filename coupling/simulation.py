@@ -209,7 +209,6 @@ class Simulation:
                                viscosity_switch=n.viscosity_switch, alpha_min=n.alpha_min,
                                alpha_decay=n.alpha_decay, alpha_kappa=n.alpha_kappa,
                                alpha_floor=n.alpha_floor,
-                               viscosity_reconstruction=n.viscosity_reconstruction,
                                wall_viscosity=n.wall_viscosity, smoothing=n.smoothing,
                                wall_stress=n.wall_stress)
         return Target(parts, material, numerics=numerics,

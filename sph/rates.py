@@ -332,56 +332,16 @@ def _mirror_image(side, ri, rj, wi, wj, h, axisym, r_wall, ww):
     return in_reach, dxr, wim, wjm
 
 
-RECON_ETA = 0.5
-"""Closer than this fraction of h_ij (about 0.56 of a lattice spacing) a pair's velocity
-reconstruction fades out (:func:`_linear_part`), so approaching particles that overtake their
-neighbours meet the full viscosity of eq. 8 again (Rosswog 2020's eta_crit, here per pair) [-]."""
-RECON_FOLD = 0.2
-"""Width of that fade, exp(-((eta - RECON_ETA) / RECON_FOLD)^2) below RECON_ETA [-]."""
-
-
-@njit(cache=True, inline="always")
-def _linear_part(dxr, dz, h, di0, di1, di3, dj0, dj1, dj3):
-    """The part of the pair's normal velocity difference v_ij . x_ij that a linear velocity
-    field explains, for the limited reconstruction of the viscosity
-    (``SPHNumerics.viscosity_reconstruction = "limited"``) [m^2/s].
-
-    dxr, dz: x_ij = x_i - x_j [m]; h: h_ij [m]; di*, dj*: the strain rates d_rr, d_zz, d_rz of i
-    and j [1/s] (for a mirror image of j, its d_rz with the image's sign). With the projections
-    q_k = x_ij . L_k . x_ij = d_rr,k dx_r^2 + d_zz,k dz^2 + 2 d_rz,k dx_r dz (the spin drops out):
-    returns phi (q_i + q_j) / 2 with the van Leer limiter phi = 4 q_i q_j / (q_i + q_j)^2 where
-    q_i q_j > 0, else 0, i.e. the harmonic mean 2 q_i q_j / (q_i + q_j): the whole of it when
-    both particles see the same gradient (a smooth compression or shear, which then makes no
-    viscosity), nothing where their gradients disagree in sign (a shock front, noise). Equal
-    for (i, j) and (j, i) with x_ij -> -x_ij, so the pair force stays antisymmetric. Faded to 0
-    for r_ij < RECON_ETA h_ij (:data:`RECON_ETA`). After Frontiere, Raskin & Owen (2017, J.
-    Comput. Phys. 332, 160) and Rosswog (2020, MNRAS 498, 4230): the velocities reconstructed
-    linearly to the pair's midpoint, here only along x_ij, the one component eq. 9 reads.
-    """
-    qi = di0 * dxr * dxr + di1 * dz * dz + 2.0 * di3 * dxr * dz
-    qj = dj0 * dxr * dxr + dj1 * dz * dz + 2.0 * dj3 * dxr * dz
-    if qi * qj <= 0.0:
-        return 0.0
-    lin = 2.0 * qi * qj / (qi + qj)
-    eta = math.sqrt(dxr * dxr + dz * dz) / h
-    if eta < RECON_ETA:
-        x = (eta - RECON_ETA) / RECON_FOLD
-        lin *= math.exp(-x * x)
-    return lin
-
-
 @njit(cache=True)
 def _pair(dxr, dz, h, uir, uiz, ujr, ujz, p0, p1, p2, p3, r0, r1, r2, wsum, aj_eta,
-          rho_ij, c_ij, dp, c_l, c_q, eps, use_as, as_n, lin):
+          rho_ij, c_ij, dp, c_l, c_q, eps, use_as, as_n):
     """One pair (i, j or an image of j): returns (a_r, a_z, de_visc, |mu|, av_r, av_z, de_as)
     for i.
 
     p0..p3: the stress bracket om_o S_i + om_x S_j (rr, rz, zr, zz) [Pa m]; r0..r2: the
     artificial-stress bracket (rr, zz, rz) [Pa m]; wsum = w_i + w_j [m] (viscosity);
     aj_eta = A_j / eta_i [m^3/kg]; c_l, c_q: the pair's coefficients (already scaled by the
-    viscosity factor); lin: the linear part of v_ij . x_ij that eq. 9 leaves out
-    (:func:`_linear_part`; 0: eq. 9 as printed) [m^2/s]: mu_ij reads v_ij . x_ij - lin, never
-    more negative than v_ij . x_ij itself, and only while the pair approaches. Returns the acceleration of i from j [m/s^2], the viscous heating rate of
+    viscosity factor). Returns the acceleration of i from j [m/s^2], the viscous heating rate of
     i [W/kg], |mu_ij| [m/s] (0 when not approaching) and the viscous part of the acceleration
     (av_r, av_z) [m/s^2], and the heating rate of i by the artificial stress
     de_as = -1/2 a_as . (v_i - v_j) [W/kg] (the work the pair's artificial-stress force does on
@@ -400,11 +360,8 @@ def _pair(dxr, dz, h, uir, uiz, ujr, ujz, p0, p1, p2, p3, r0, r1, r2, wsum, aj_e
     de = 0.0
     amu = 0.0
     pq = 0.0
-    vxs = vx
-    if lin != 0.0 and vx < 0.0:
-        vxs = min(vx - lin, 0.0) if lin < 0.0 else vx     # reconstructed: only ever less
-    if vxs < 0.0:
-        mu = h * vxs / (d2 + eps * h * h)                       # eq. 9
+    if vx < 0.0:
+        mu = h * vx / (d2 + eps * h * h)                        # eq. 9
         amu = -mu
         pq = rho_ij * (c_l * c_ij * amu + c_q * mu * mu) * wsum  # eq. 8 (C_Q rho mu^2) (w_i + w_j)
         p0 -= pq                                  # Q_ij on the normal stresses (eqs. 4-5)
@@ -546,7 +503,7 @@ def _wall_sums(pk, idx, cnt, i, n_real, axisym, near_axis, near_wall, r_wall, ww
 @njit(cache=True, parallel=True)
 def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c_l, c_q, eps,
                use_as, as_n, a, devis, mumax, avis, deas, n_real, awall, wall_visc, dewall,
-               wall_ext, dg, recon):
+               wall_ext):
     """Pair forces (eqs. 4-5), viscosity (eqs. 8-9), artificial stress and the hoop term
     (module docstring).
 
@@ -567,11 +524,7 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
     (the pair's whole dissipation; not in devis); wall_visc scales the viscosity of target-wall
     pairs [-]; wall_ext: the extrapolated normal stress (sph.wall; :func:`wall_stress_loop`
     must have run at this state). With n_real = N there are no wall rows and the loop is the
-    plain SPH force. dg (N, 4): the strain rates d (rr, zz, tt, rz) of :func:`gradient_loop`
-    at this x, v [1/s]; recon: if True, mu_ij of the target-target pairs (and their mirror
-    images) leaves out the part of v_ij . x_ij a linear velocity field explains
-    (:func:`_linear_part`; ``SPHNumerics.viscosity_reconstruction = "limited"``), else eq. 9
-    as printed (dg unread).
+    plain SPH force.
     The neighbour rows are sorted, so the wall rows come last in each: the plain loops run over
     the real neighbours only, and :func:`_wall_sums` adds the target-wall pairs.
     """
@@ -596,9 +549,6 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
         ti2 = pk[i, PK_AS_RZ]
         etai = pk[i, PK_ETA]
         fvi = pk[i, PK_FV]               # viscosity factor f_i (1 without a switch)
-        di0 = dg[i, 0]
-        di1 = dg[i, 1]
-        di3 = dg[i, 3]
         ar = 0.0
         az = 0.0
         de = 0.0
@@ -623,9 +573,6 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
             wsum = wi + wj
             om = 0.5 * wsum                  # the pair's mean ring weight (w_i + w_j) / 2
             fv = 0.5 * (fvi + pk[j, PK_FV])
-            lin = 0.0
-            if recon:
-                lin = _linear_part(dxr, dz, h, di0, di1, di3, dg[j, 0], dg[j, 1], dg[j, 3])
             fr, fz, dd, am, vr_, vz_, dq = _pair(
                 dxr, dz, h, uir, uiz, pk[j, PK_U], pk[j, PK_V],
                 om * (si0 + pk[j, PK_S_RR]), om * (si1 + pk[j, PK_S_RZ]),     # eqs. 4-5
@@ -633,7 +580,7 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
                 om * (ti0 + pk[j, PK_AS_RR]), om * (ti1 + pk[j, PK_AS_ZZ]),
                 om * (ti2 + pk[j, PK_AS_RZ]), wsum, pk[j, PK_A] / etai,
                 0.5 * (rhoi + pk[j, PK_RHO]), 0.5 * (ci + pk[j, PK_C]),       # eq. 8 pair means
-                0.5 * (dxi + pk[j, PK_DX0]), c_l * fv, c_q * fv, eps, use_as, as_n, lin)
+                0.5 * (dxi + pk[j, PK_DX0]), c_l * fv, c_q * fv, eps, use_as, as_n)
             ar += fr
             az += fz
             de += dd
@@ -681,16 +628,12 @@ def force_loop(pk, sig_tt, idx, cnt, axisym, mirror_axis, wall, r_wall, reach, c
                         continue
                     om_o = 0.5 * (wi + wjm)          # weight of j' in the stencil of i
                     om_x = 0.5 * (wj + wim)          # weight of i' in the stencil of j
-                    lin = 0.0
-                    if recon:                        # the image's d_rz changes sign
-                        lin = _linear_part(dxr, dz, h, di0, di1, di3, dg[j, 0], dg[j, 1],
-                                           -dg[j, 3])
                     fr, fz, dd, am, vr_, vz_, dq = _pair(
                         dxr, dz, h, uir, uiz, -ujr, ujz,
                         om_o * si0 + om_x * sj0, om_o * si1 - om_x * sj1,      # eqs. 4-5
                         om_o * si2 - om_x * sj2, om_o * si3 + om_x * sj3,
                         r0, r1, r2, wsum, aj_eta,
-                        rho_ij, c_ij, dp, c_l * fv, c_q * fv, eps, use_as, as_n, lin)
+                        rho_ij, c_ij, dp, c_l * fv, c_q * fv, eps, use_as, as_n)
                     ar += fr
                     az += fz
                     de += dd

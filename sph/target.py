@@ -58,7 +58,6 @@ _ALPHA_MODES = {"cullen_dehnen": rates.SWITCH_CULLEN_DEHNEN,
                 "morris_monaghan": rates.SWITCH_MORRIS_MONAGHAN}
 SMOOTHINGS = ("area", "density")
 WALL_STRESSES = ("image", "extrapolated")
-RECONSTRUCTIONS = ("none", "limited")
 
 SERIAL_BELOW = 2000
 """Targets with fewer particles run their loops on one thread (a parallel region costs more than
@@ -96,11 +95,6 @@ class SPHNumerics:
     alpha_floor: "constant" (alpha_i >= alpha_min everywhere) or "balsara" (alpha_i >= alpha_min
         f_i with Balsara's ratio f_i above: the floor sleeps in shear flow, such as the lining
         sliding along the projectile, and stays in compression).
-    viscosity_reconstruction: "none" (eq. 9 reads the particles' v_ij . x_ij) or "limited":
-        eq. 9 reads it less the part a linear velocity field explains, the velocities
-        reconstructed to the pair's midpoint with a van Leer limiter (sph.rates._linear_part;
-        Frontiere, Raskin & Owen 2017): no viscosity in a smooth compression or shear, the
-        whole of it at a shock front and on particle-scale noise, with or without a switch.
     smoothing: how a particle's half smoothing length hh = h_i / 2 follows it: "area" (the
         paper: sqrt(A_i / pi) of its current r-z area A_i = m_i / (2 pi r_i rho_i), which a ring
         pushed outward loses although it keeps its extent along z) or "density"
@@ -130,7 +124,6 @@ class SPHNumerics:
     alpha_decay: float = 0.05
     alpha_kappa: float = 1.0
     alpha_floor: str = "constant"
-    viscosity_reconstruction: str = "none"
     wall_viscosity: float = 1.0
     smoothing: str = "area"
     wall_stress: str = "image"
@@ -164,9 +157,6 @@ class SPHNumerics:
         if self.alpha_floor not in ALPHA_FLOORS:
             raise ParameterError(f"alpha_floor = {self.alpha_floor!r} is not known: use one of "
                                  f"{ALPHA_FLOORS}")
-        if self.viscosity_reconstruction not in RECONSTRUCTIONS:
-            raise ParameterError(f"viscosity_reconstruction = {self.viscosity_reconstruction!r} "
-                                 f"is not known: use one of {RECONSTRUCTIONS}")
         if not isinstance(self.gradient_correction, bool):
             raise ParameterError(f"gradient_correction = {self.gradient_correction!r} is out of "
                                  "range: it must be True or False")
@@ -425,8 +415,7 @@ class Target:
                          float(nm.artificial_stress_n),
                          self._a_all if self.n_wall else st.a, self.devis, self.mumax,
                          self._avis, self.deas, n, self.awall, nm.wall_viscosity,
-                         self.dewall, self._wall_ext, self._d,
-                         nm.viscosity_reconstruction == "limited")
+                         self.dewall, self._wall_ext)
         if self.n_wall:
             st.a[...] = self._a_all[:n]
         self.timings["rates"] += time.perf_counter() - t0
