@@ -26,7 +26,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 from coupling.scene import load_scene  # noqa: E402
 from examples import (backstop_lining, backstop_offset, common, contact_split,  # noqa: E402
                       convergence, knobs, nose_force, paper_sweep, rigid_vs_elastic,
-                      target_size, taylor_4340, validation, viscous_map)
+                      slow_shot, target_size, taylor_4340, validation, viscous_map)
 
 
 def _fake_case(root: Path, name: str, scene, **summary) -> Path:
@@ -464,3 +464,45 @@ def test_backstop_offset_rules_table_and_order(tmp_path, scene670):
     (line,) = backstop_offset.orders(rows)
     assert "order 1.00" in line and "limit 310.0 mm" in line
     assert "| 0.5 mm | 1 | 0.5 |" in backstop_offset.markdown(rows)
+
+
+def test_slow_shot_zones_and_von_mises():
+    """examples/slow_shot.py's zone means on hand-placed particles, and its von Mises stress of
+    a uniaxial deviator (2/3, -1/3, -1/3) sigma: sigma."""
+    d, tip = 0.02, 0.05
+    x = np.array([[0.005, 0.06], [0.009, 0.065], [0.015, 0.06],     # ahead; beside r; too wide
+                  [0.015, 0.03], [0.005, 0.005], [0.005, 0.08]])    # beside; beyond 2 d; beyond d
+    p = np.array([1.0, 3.0, 5.0, 7.0, 9.0, 11.0])
+    z = slow_shot.zones(x, p, p / 10, 2 * p, tip, d)
+    assert z["ahead"] == (2, 2.0, 0.2, 4.0)
+    assert z["beside"] == (1, 7.0, 0.7, 14.0)
+    assert slow_shot.zones(x, p, p, p, 1.0, d)["ahead"][0] == 0
+    s = np.array([[2.0, -1.0, -1.0, 0.0]]) / 3.0 * 5e6
+    assert slow_shot.von_mises(s)[0] == pytest.approx(5e6, rel=1e-14)
+
+
+def test_slow_shot_run_records_history_and_snapshot():
+    """examples/slow_shot.py's run on the coarse Hanchak slab for 40 us: one history row per
+    step, time increasing, the snapshot at the first step past 20 us with the nose in the slab."""
+    scene = load_scene("hanchak1992").with_velocity(150.0).with_dx(0.00635).with_values(
+        {**slow_shot.OVERRIDES, "numerics.end_time": 4e-5})
+    res = slow_shot.run(scene, 2e-5)
+    assert res["status"] == "end_time"
+    assert len(res["t"]) == res["summary"]["n_steps"] and np.all(np.diff(res["t"]) > 0)
+    snap = res["snap"]
+    assert snap is not None and snap[4] >= 2e-5 and 0.0 < snap[3] < 0.01
+    assert snap[5]["ahead"][0] > 0 and np.isfinite(snap[5]["ahead"][1]) and snap[6] > 0.0
+    assert "default" in slow_shot.markdown({"default": res})
+
+
+def test_smoke_slow_shot(tmp_path, capsys):
+    """examples/slow_shot.py --smoke: the five variants at 6.35 mm for 40 us, their table and
+    the figure; an unknown variant is one argparse error naming the option."""
+    png = tmp_path / "slow.png"
+    assert slow_shot.main(["--smoke", "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("| end_time |") == len(slow_shot.VARIANTS)
+    assert png.is_file() and png.stat().st_size > 10_000
+    with pytest.raises(SystemExit):
+        slow_shot.main(["--smoke", "--variants", "default,magic"])
+    assert "--variants: magic" in capsys.readouterr().err
