@@ -23,8 +23,8 @@ Command
     [--end-time 0.005] [--snapshot 4.6e-4] [--variants default,no_floor,...] [--set key=value
     ...] [--plot docs/figures/slow_shot_150.png]`` (the variants run one after the other in
     this process; ``--smoke``: 6.35 mm, 40 us). The figure: velocity against time and contact
-    force against depth of every variant, and the pressure in the r-z plane at the snapshot
-    for up to three of them.
+    force against depth of every variant, and the damage in the r-z plane at the end of up to
+    three of them.
 
 Output
     A Markdown table on stdout.
@@ -55,6 +55,8 @@ VARIANTS = {
     "no_floor_damage_off": {"numerics.alpha_min": 0.0, **DAMAGE_OFF},
     "default_damage_off": dict(DAMAGE_OFF),
 }
+#: the common window of the table's mean contact force [s]
+WINDOW = 5e-4
 OVERRIDES = {"output.frames": 0, "output.render": False, "numerics.threads": 1,
              "output.checkpoint_every": 0.0}
 
@@ -86,7 +88,8 @@ def run(scene, snapshot: float) -> dict[str, Any]:
     ``force`` (contact force on the projectile, axial) [N] per step, ``snap`` (x (N, 2) [m],
     p (N,) [Pa], damage (N,), the tip [m], the time [s], the zones of :func:`zones`, the target's
     kinetic energy within 3 d of the projectile [J]) at the first step past ``snapshot`` [s]
-    (None if the run stopped before), the summary, the status and the wall time [s]."""
+    (None if the run stopped before), ``final`` (x (N, 2) [m], damage (N,), the tip [m], the
+    time [s]) at the end, the summary, the status and the wall time [s]."""
     from coupling.simulation import Simulation
 
     sim = Simulation(scene)
@@ -110,17 +113,21 @@ def run(scene, snapshot: float) -> dict[str, Any]:
         if frame.status == "unstable":
             break
     t, depth, v, force = (np.array(c) for c in zip(*rows))
+    st = tgt.state
     return {"t": t, "depth": depth, "v": v, "force": force, "snap": snap,
+            "final": (st.x.copy(), st.damage.copy(), float(depth[-1]), float(t[-1])),
             "summary": sim.summary(), "status": sim.status, "wall_s": time.perf_counter() - t0}
 
 
-def markdown(results: dict[str, dict[str, Any]]) -> str:
-    """One row per variant: status, depth, time and velocity at the end, mean contact force,
-    and the snapshot's zones."""
+def markdown(results: dict[str, dict[str, Any]], window: float = WINDOW) -> str:
+    """One row per variant: status, depth, time and velocity at the end, the mean contact force
+    and the nose depth over the common window t <= ``window`` [s] (a run's mean over all its
+    steps would only be m (v0 - v_end) / t_end), and the snapshot's zones."""
     rows = []
     for name, res in results.items():
         s = res["summary"]
         snap = res["snap"]
+        early = res["t"] <= window
         if snap is not None:
             zn = snap[5]
             cells = [f"{snap[4] * 1e3:.2f} ms, {snap[3] * 1e3:.1f} mm",
@@ -132,10 +139,12 @@ def markdown(results: dict[str, dict[str, Any]]) -> str:
             cells = ["-"] * 5
         rows.append([name, res["status"], f"{s['penetration_depth_m'] * 1e3:.1f}",
                      f"{res['t'][-1] * 1e3:.2f}", f"{res['v'][-1]:.1f}",
-                     f"{np.mean(res['force']) / 1e3:.1f}", *cells, f"{res['wall_s']:.0f}"])
+                     f"{np.mean(res['force'][early]) / 1e3:.1f}",
+                     f"{res['depth'][early][-1] * 1e3:.1f}", *cells, f"{res['wall_s']:.0f}"])
     return markdown_table(
         [("variant", "l"), ("status", "l"), ("depth [mm]", "r"), ("end [ms]", "r"),
-         ("v at the end [m/s]", "r"), ("mean contact force [kN]", "r"), ("snapshot", "l"),
+         ("v at the end [m/s]", "r"), (f"mean contact force to {window * 1e3:g} ms [kN]", "r"),
+         (f"depth at {window * 1e3:g} ms [mm]", "r"), ("snapshot", "l"),
          ("p ahead / beside [MPa]", "r"), ("damage ahead / beside", "r"),
          ("von Mises ahead / beside [MPa]", "r"), ("target KE near [J]", "r"),
          ("wall [s]", "r")], rows)
@@ -143,12 +152,12 @@ def markdown(results: dict[str, dict[str, Any]]) -> str:
 
 def plot(results: dict[str, dict[str, Any]], png: Path, d: float, maps: Sequence[str]) -> Path:
     """Velocity against time, contact force against depth (a 21-step moving average), and the
-    pressure in the r-z plane at the snapshot of up to three variants ``maps``."""
+    damage in the r-z plane at the end of up to three variants ``maps``."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    maps = [m for m in maps if results.get(m, {}).get("snap") is not None][:3]
+    maps = [m for m in maps if m in results][:3]
     fig, axes = plt.subplots(1, 2 + len(maps), figsize=(4.2 * (2 + len(maps)), 5.2))
     for name, res in results.items():
         axes[0].plot(res["t"] * 1e3, res["v"], lw=1.2, label=name)
@@ -160,17 +169,21 @@ def plot(results: dict[str, dict[str, Any]], png: Path, d: float, maps: Sequence
     axes[0].legend(fontsize=8)
     axes[1].set_xlabel("nose depth [mm]")
     axes[1].set_ylabel("contact force [kN] (21-step mean)")
+    # the same window for every map: from d before the face to 3 d past the deepest tip (the
+    # ejecta flying off the face would squash it)
+    zlo = -d
+    zhi = max(results[m]["final"][2] for m in maps) + 3 * d if maps else 0.0
     for ax, name in zip(axes[2:], maps):
-        x, p, _, z_tip, t, _, _ = results[name]["snap"]
-        keep = (x[:, 0] < 4 * d) & (x[:, 1] < z_tip + 3 * d)
-        sc = ax.scatter(x[keep, 0] / d, x[keep, 1] / d, c=p[keep] / 1e6, s=9, lw=0,
-                        cmap="coolwarm", vmin=-50, vmax=150)
-        ax.axhline(z_tip / d, color="k", lw=0.6, ls=":")
+        x, damage, z_tip, t = results[name]["final"]
+        keep = (x[:, 0] < 4 * d) & (x[:, 1] > zlo) & (x[:, 1] < zhi)
+        sc = ax.scatter(x[keep, 0] / d, x[keep, 1] / d, c=damage[keep], s=6, lw=0,
+                        cmap="cividis", vmin=0.0, vmax=1.0)
+        ax.axhline(z_tip / d, color="r", lw=0.8, ls=":")
         ax.set_aspect("equal")
-        ax.invert_yaxis()
+        ax.set_ylim(zhi / d, zlo / d)
         ax.set_xlabel("r / d")
-        ax.set_ylabel("z / d")
-        ax.set_title(f"{name}: pressure [MPa], {t * 1e3:.2f} ms", fontsize=9)
+        ax.set_ylabel("z / d (the nose tip dotted)")
+        ax.set_title(f"{name}: damage at {t * 1e3:.2f} ms", fontsize=9)
         fig.colorbar(sc, ax=ax, shrink=0.8)
     s = next(iter(results.values()))["summary"]
     fig.suptitle(f"{s['impact_velocity_m_s']:.0f} m/s, {s['dx_m'] * 1e3:.3g} mm: what stops a "
@@ -190,6 +203,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--dx", type=float, default=None, help="target spacing [m] (the scene's)")
     p.add_argument("--end-time", type=float, default=0.005, help="[s]")
     p.add_argument("--snapshot", type=float, default=4.6e-4, help="[s]")
+    p.add_argument("--window", type=float, default=WINDOW,
+                   help="the table's mean contact force over t <= window [s]")
     p.add_argument("--variants", default=",".join(VARIANTS),
                    help=f"comma-separated, of {', '.join(VARIANTS)}")
     p.add_argument("--maps", default="default,no_floor,no_floor_damage_off",
@@ -215,7 +230,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name in names:
         results[name] = run(scene.with_values({**values, **VARIANTS[name]}), snapshot)
         print(f"{name}: {results[name]['status']}, {results[name]['wall_s']:.0f} s", flush=True)
-    print(markdown(results))
+    print(markdown(results, 2e-5 if args.smoke else args.window))
     if args.plot is not None:
         print(f"figure: {plot(results, args.plot, float(scene.projectile.diameter), args.maps.split(','))}")
     print(f"{note} at the start, {machine_note()} at the end")
