@@ -78,11 +78,6 @@ def zones(x: np.ndarray, p: np.ndarray, damage: np.ndarray, seq: np.ndarray, z_t
     return out
 
 
-def von_mises(s: np.ndarray) -> np.ndarray:
-    """sqrt(3/2 s:s) [Pa] of the deviators s (N, 4) rr, zz, tt, rz (the rz shear counts twice)."""
-    return np.sqrt(1.5 * (s[:, 0] ** 2 + s[:, 1] ** 2 + s[:, 2] ** 2 + 2.0 * s[:, 3] ** 2))
-
-
 def run(scene, snapshot: float) -> dict[str, Any]:
     """Run ``scene`` to a stop; returns the history arrays ``t`` [s], ``depth`` [m], ``v`` [m/s],
     ``force`` (contact force on the projectile, axial) [N] per step, ``snap`` (x (N, 2) [m],
@@ -100,16 +95,18 @@ def run(scene, snapshot: float) -> dict[str, Any]:
     snap = None
     t0 = time.perf_counter()
     for frame in sim.frames(every=1):
-        rec = frame.record
-        rows.append((frame.time, rec["nose_depth_m"], rec["velocity_m_s"], rec["contact_force_n"]))
+        # the nose and the contact force only (the full history row, Frame.record, sums every
+        # particle's energies)
+        z_tip, vel = sim.nose()
+        rows.append((frame.time, z_tip, vel, -sim.f_contact_z))
         if snap is None and frame.time >= snapshot:
             st = tgt.state
-            z_tip = float(rec["nose_depth_m"])
             near = (st.x[:, 0] < 3 * d) & (st.x[:, 1] < z_tip + 3 * d) \
                 & (st.x[:, 1] > z_tip - length - 3 * d)
             ke = 0.5 * float(np.sum(st.m[near] * np.sum(st.v[near] ** 2, axis=1)))
-            snap = (st.x.copy(), st.p.copy(), st.damage.copy(), z_tip, frame.time,
-                    zones(st.x, st.p, st.damage, von_mises(st.s), z_tip, d), ke)
+            f = sim.particle_fields()
+            snap = (st.x.copy(), f["pressure"].copy(), f["damage"].copy(), z_tip, frame.time,
+                    zones(st.x, f["pressure"], f["damage"], f["equivalent_stress"], z_tip, d), ke)
         if frame.status == "unstable":
             break
     t, depth, v, force = (np.array(c) for c in zip(*rows))

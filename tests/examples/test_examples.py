@@ -466,9 +466,8 @@ def test_backstop_offset_rules_table_and_order(tmp_path, scene670):
     assert "| 0.5 mm | 1 | 0.5 |" in backstop_offset.markdown(rows)
 
 
-def test_slow_shot_zones_and_von_mises():
-    """examples/slow_shot.py's zone means on hand-placed particles, and its von Mises stress of
-    a uniaxial deviator (2/3, -1/3, -1/3) sigma: sigma."""
+def test_slow_shot_zones():
+    """examples/slow_shot.py's zone means on hand-placed particles."""
     d, tip = 0.02, 0.05
     x = np.array([[0.005, 0.06], [0.009, 0.065], [0.015, 0.06],     # ahead; beside r; too wide
                   [0.015, 0.03], [0.005, 0.005], [0.005, 0.08]])    # beside; beyond 2 d; beyond d
@@ -477,8 +476,6 @@ def test_slow_shot_zones_and_von_mises():
     assert z["ahead"] == (2, 2.0, 0.2, 4.0)
     assert z["beside"] == (1, 7.0, 0.7, 14.0)
     assert slow_shot.zones(x, p, p, p, 1.0, d)["ahead"][0] == 0
-    s = np.array([[2.0, -1.0, -1.0, 0.0]]) / 3.0 * 5e6
-    assert slow_shot.von_mises(s)[0] == pytest.approx(5e6, rel=1e-14)
 
 
 def test_slow_shot_run_records_history_and_snapshot():
