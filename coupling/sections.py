@@ -21,6 +21,7 @@ from fem.johnson_cook import PRESETS as JC_PRESETS
 from meshes import NOSE_SHAPES, OgiveParams
 from sph import materials as sph_materials
 from sph.concrete import derived_names
+from sph.target import ALPHA_FLOORS, SMOOTHINGS, TENSILE, VISCOSITY_SWITCHES, WALL_STRESSES
 
 from .errors import SceneError
 from .units import MPa
@@ -261,21 +262,20 @@ class NumericsSpec:
     c_l: float = _key(0.5, lo=0.0, hi=10.0)
     c_q: float = _key(4.0, lo=0.0, hi=50.0)
     eps: float = _key(0.01, lo=0.0, hi=1.0, lo_open=True)
-    tensile_instability: str = _key("none", kind="choice", choices=("none", "artificial_stress"))
-    viscosity_switch: str = _key("cullen_dehnen", kind="choice",
-                                 choices=("none", "balsara", "cullen_dehnen", "morris_monaghan"))
+    tensile_instability: str = _key("none", kind="choice", choices=TENSILE)
+    viscosity_switch: str = _key("cullen_dehnen", kind="choice", choices=VISCOSITY_SWITCHES)
     alpha_min: float = _key(0.02, lo=0.0, hi=1.0)
     alpha_decay: float = _key(0.05, lo=0.0, hi=1.0, lo_open=True)
     alpha_kappa: float = _key(1.0, lo=0.0, hi=10.0, lo_open=True)
-    alpha_floor: str = _key("constant", kind="choice", choices=("constant", "balsara"))
+    alpha_floor: str = _key("constant", kind="choice", choices=ALPHA_FLOORS)
     end_time: float | str = _key(AUTO, dim="time", lo=0.0, hi=10.0, lo_open=True, auto=True)
     contact_stiffness: float = _key(0.2, lo=0.0, hi=1.0, lo_open=True)
     contact_damping: float = _key(0.5, lo=0.0, hi=1.0)
     contact_thickness: float = _key(0.25, lo=0.0, hi=0.5, lo_open=True)
     wall: str = _key(AUTO, kind="choice", choices=(AUTO, "penalty", "particles"))
     wall_viscosity: float = _key(0.0, lo=0.0, hi=1.0)
-    smoothing: str = _key("density", kind="choice", choices=("area", "density"))
-    wall_stress: str = _key("image", kind="choice", choices=("image", "extrapolated"))
+    smoothing: str = _key("density", kind="choice", choices=SMOOTHINGS)
+    wall_stress: str = _key("image", kind="choice", choices=WALL_STRESSES)
     wall_density: int = _key(1, kind="int", lo=1, hi=8)
     friction: float = _key(0.0, lo=0.0, hi=2.0)
     friction_v_reg: float | str = _key(AUTO, dim="velocity", lo=0.0, hi=5000.0, lo_open=True,
