@@ -1195,37 +1195,3 @@ def set_viscosity_factor(alpha, pk):
     """pk[:, PK_FV] = alpha (row i only)."""
     for i in prange(alpha.shape[0]):
         pk[i, PK_FV] = alpha[i]
-
-
-@njit(cache=True, parallel=True)
-def damage_smooth_loop(pk, idx, cnt, n_real, d_old, d_new, out, ell):
-    """PROBE: D_i = D_old_i + the Shepard average of the step's damage increments dD_j over the
-    real neighbours j (and i) with the cubic spline of smoothing length max(h_ij, ell / 2)
-    weighted by A_j w_j. ell = 0: the kernel's own length. Writes out[i] only."""
-    for i in prange(n_real):
-        ri = pk[i, PK_R]
-        zi = pk[i, PK_Z]
-        hi = pk[i, PK_HH]
-        h0 = 2.0 * hi
-        if 0.5 * ell > h0:
-            h0 = 0.5 * ell
-        wk = w_cubic(0.0, h0) * pk[i, PK_A] * pk[i, PK_W]
-        num = wk * (d_new[i] - d_old[i])
-        den = wk
-        for kk in range(cnt[i]):
-            j = idx[i, kk]
-            if j >= n_real:
-                break
-            h = hi + pk[j, PK_HH]
-            if 0.5 * ell > h:
-                h = 0.5 * ell
-            dz = zi - pk[j, PK_Z]
-            dxr = ri - pk[j, PK_R]
-            d = math.sqrt(dxr * dxr + dz * dz)
-            if d >= 2.0 * h:
-                continue
-            wk = w_cubic(d, h) * pk[j, PK_A] * pk[j, PK_W]
-            num += wk * (d_new[j] - d_old[j])
-            den += wk
-        v = d_old[i] + num / den
-        out[i] = v if v < 1.0 else 1.0

@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
 import time
 from dataclasses import dataclass
 
@@ -467,16 +466,8 @@ class Target:
             self.wall_heat += dt * wheat
         self.timings["integrate"] += time.perf_counter() - t0
         t0 = time.perf_counter()
-        _ds = os.environ.get("PENETRATE_DSMOOTH")
-        if _ds is not None:
-            _dold = st.damage.copy()
         update_material(self._code, self._params, dt, st.rho, st.e, self._d, self._w, st.s,
                         st.p, st.damage, st.eps_p, st.mu_max, st.c, self._dwp)
-        if _ds is not None:
-            _out = np.empty_like(st.damage)
-            rates.damage_smooth_loop(self._pk, self.nlist.idx, self.nlist.cnt, st.x.shape[0],
-                                     _dold, st.damage, _out, float(_ds))
-            st.damage[:] = _out
         self.timings["material"] += time.perf_counter() - t0
         t0 = time.perf_counter()
         rates.energy_post(st.e, st.s, st.p, self._d, dt, self._rho_mid, self.wp, self._dwp)
